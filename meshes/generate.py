@@ -54,7 +54,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from modal.meshing import Outline, mesh_planform, mesh_rectangle, write_outline
+from flapwing.modal.meshing import Outline, mesh_planform, mesh_rectangle, write_outline
 
 logger = logging.getLogger(__name__)
 

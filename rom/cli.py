@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modal.cli import (PAPER_WING, add_commands, add_material_options, check_material_arguments, finite,
+from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, check_material_arguments, finite,
                        modal_model, positive, positive_int, write_outputs)
 
 log = logging.getLogger("flapwing")
@@ -123,7 +123,7 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
 
 
 def _cmd_fly(args) -> dict:
-    from modal import load
+    from flapwing.modal import load
 
     inputs = _flight_inputs(args)  # all checks before loading anything heavy
     model = load(args.modes)
@@ -137,7 +137,7 @@ def _cmd_fly(args) -> dict:
 
 def _cmd_run(args) -> dict:
     """The default job: the shipped default wing's modes, then a DBET flight; summary and plots."""
-    import meshes
+    from flapwing import meshes
 
     inputs = _flight_inputs(args)
     out = Path(args.output)

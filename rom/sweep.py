@@ -172,8 +172,8 @@ def _structural_key(case: dict) -> str:
 
 def modal_model_for(case: dict, n_modes: int):
     """The finite-element modal model of a case's wing (before scaling)."""
-    import meshes
-    import modal
+    from flapwing import meshes
+    from flapwing import modal
 
     mesh_path = case["mesh"]
     if mesh_path in meshes.PLANFORMS:
@@ -328,7 +328,7 @@ def _prepare_folder(folder: Path, cases: list[dict]) -> None:
 
 def _base_models(folder: Path, cases: list[dict]) -> dict:
     """One modal model per wing, from the folder's cache or a fresh FE solve."""
-    import modal
+    from flapwing import modal
 
     models = {}
     n_modes = max(c["retain"] for c in cases)
@@ -418,7 +418,7 @@ def _run_local(models, todo, folder: Path, workers: int, progress) -> list[dict]
         # a fork server, not fork: numba's OpenMP threads in this process make fork() unsafe
         if "forkserver" in mp.get_all_start_methods():
             ctx = mp.get_context("forkserver")
-            ctx.set_forkserver_preload(["rom.sweep", "rom.flight", "rom.uvlm"])
+            ctx.set_forkserver_preload(["flapwing.rom.sweep", "flapwing.rom.flight", "flapwing.rom.uvlm"])
         else:
             ctx = mp.get_context("spawn")
         threads = max(1, (os.cpu_count() or 1) // workers)

@@ -15,11 +15,11 @@ import platform
 import statistics
 import time
 
-import meshes
-import modal
-from rom.blade_element import DBETParameters
-from rom.flight import fly
-from rom.kinematics import Kinematics
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.blade_element import DBETParameters
+from flapwing.rom.flight import fly
+from flapwing.rom.kinematics import Kinematics
 
 
 def main(repeat: int = 20) -> dict:

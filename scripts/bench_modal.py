@@ -15,8 +15,8 @@ import platform
 import statistics
 import time
 
-import meshes
-import modal
+from flapwing import meshes
+from flapwing import modal
 
 
 def main(repeat: int = 10, n_modes: int = 6) -> dict:

@@ -24,11 +24,11 @@ import time
 
 import numpy as np
 
-import meshes
-import modal
-from rom.flight import fly
-from rom.kinematics import Kinematics
-from rom.uvlm2d import UVLMParameters
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.flight import fly
+from flapwing.rom.kinematics import Kinematics
+from flapwing.rom.uvlm2d import UVLMParameters
 
 
 def flops_per_wingbeat(p: UVLMParameters, steps: int, wingbeats: int) -> float:

@@ -21,7 +21,7 @@ import re
 import tempfile
 from pathlib import Path
 
-from rom.sweep import paper_study, run_sweep
+from flapwing.rom.sweep import paper_study, run_sweep
 
 HERE = Path(__file__).resolve().parent
 PAPER = {"dbet_s_per_wingbeat": 0.093, "uvlm_s_per_wingbeat": 2.5, "dbet_sweep_s": 16.3 * 60, "uvlm_sweep_s": 7.3 * 3600}

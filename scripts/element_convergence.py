@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-import modal
+from flapwing import modal
 
 SPAN, CHORD = 0.05, 0.02
 MATERIAL = modal.PlateMaterial(7.3e7, 235.5, 0.17e-3)
@@ -43,7 +43,7 @@ def main(fast: bool = False) -> dict:
         pick = slice(0, len(ns) - 1) if element == "argyris" and not fast else slice(None)  # finest ~ reference
         rates = [float(np.polyfit(np.log(h[pick]), np.log([r[k] for r in rows][pick]), 1)[0]) for k in ("err1", "err2")]
         out["structured"][element] = {"rows": rows, "rate_f1": rates[0], "rate_f2": rates[1]}
-    from modal.meshing import mesh_rectangle
+    from flapwing.modal.meshing import mesh_rectangle
 
     out["gmsh"] = []
     with tempfile.TemporaryDirectory() as tmp:

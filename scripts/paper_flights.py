@@ -19,12 +19,12 @@ import argparse
 import json
 from pathlib import Path
 
-import meshes
-import modal
-from rom.blade_element import DBETParameters
-from rom.flight import FlightSettings, fly
-from rom.kinematics import Kinematics
-from rom.uvlm2d import UVLMParameters
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.blade_element import DBETParameters
+from flapwing.rom.flight import FlightSettings, fly
+from flapwing.rom.kinematics import Kinematics
+from flapwing.rom.uvlm2d import UVLMParameters
 
 WINGS = {"flexible": 7.3e7, "medium": 1.365e8, "stiff": 2.4e8}
 
@@ -61,7 +61,7 @@ def main(model: str = "dbet", output: str | None = None, plots: bool = True, var
         for name, r in results.items():
             r.save_history(folder / f"history_{name}.csv")
         if plots:
-            from rom.plots import write_flight_plots
+            from flapwing.rom.plots import write_flight_plots
 
             out["plots"] = write_flight_plots(models, results, folder)
         (folder / "summary.json").write_text(json.dumps(out, indent=2))

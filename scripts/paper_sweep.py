@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rom.sweep import paper_study, run_sweep
+from flapwing.rom.sweep import paper_study, run_sweep
 
 MASSES = (40.0, 60.0, 80.0)
 

@@ -15,8 +15,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-import modal
-from modal.meshing import mesh_rectangle
+from flapwing import modal
+from flapwing.modal.meshing import mesh_rectangle
 
 SPAN, CHORD, THICKNESS, DENSITY, NU = 0.05, 0.02, 0.17e-3, 235.5, 0.3
 ELEMENT_SIZE = CHORD / 5  # the default of `flapwing mesh` (mean chord / 5)

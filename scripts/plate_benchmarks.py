@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-import modal
+from flapwing import modal
 
 UNIT = modal.PlateMaterial(youngs_modulus=1e9, density=1000.0, thickness=1e-3, poisson_ratio=0.3)
 LEISSA = [3.492, 8.525, 21.43, 27.33, 31.11]

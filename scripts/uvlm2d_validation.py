@@ -30,7 +30,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.special import hankel2e, sici
 
-from rom.uvlm2d import UVLMParameters, simulate_plate
+from flapwing.rom.uvlm2d import UVLMParameters, simulate_plate
 
 CHORD = SPEED = RHO = 1.0
 H0 = 0.01 * CHORD  # plunge amplitude

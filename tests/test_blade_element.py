@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-import modal
-from rom.blade_element import DBETParameters, blade_geometry
-from rom.flight import FlightSettings, dbet_forces, fly
-from rom.kinematics import Harmonic, Kinematics
+from flapwing import modal
+from flapwing.rom.blade_element import DBETParameters, blade_geometry
+from flapwing.rom.flight import FlightSettings, dbet_forces, fly
+from flapwing.rom.kinematics import Harmonic, Kinematics
 
 SPAN, CHORD = 0.05, 0.02
 MAT = modal.PlateMaterial(7.3e7, 235.5, 0.17e-3)

@@ -9,9 +9,9 @@ import meshio
 import numpy as np
 import pytest
 
-import meshes
-import modal
-from rom.cli import main
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.cli import main
 
 PAPER_ARGS = ["--modulus", "7.3e7", "--poisson", "0.3", "--density", "235.5", "--thickness", "0.00017"]
 
@@ -192,7 +192,7 @@ def test_fly_bad_files_and_divergence(capsys, tmp_path, model_file):
 
 def test_console_entry_point_module():
     """`python -m rom.cli` works as the console script does (help exits 0)."""
-    r = subprocess.run([sys.executable, "-m", "rom.cli", "--help"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "flapwing.rom.cli", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "modes" in r.stdout
 
 

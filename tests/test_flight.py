@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-import meshes
-import modal
-from rom.blade_element import DBETParameters
-from rom.flight import DivergenceError, FlightSettings, fly
-from rom.kinematics import Kinematics
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.blade_element import DBETParameters
+from flapwing.rom.flight import DivergenceError, FlightSettings, fly
+from flapwing.rom.kinematics import Kinematics
 
 MESH = modal.structured_rectangle(0.05, 0.02, 3, 6)
 PAPER = Kinematics.harmonic()
@@ -64,8 +64,8 @@ def test_energy_balance_of_the_flexible_wing(flexible):
     r = fly(flexible, PAPER, settings=FlightSettings(tolerance=1e-9, steps_per_wingbeat=200))
     zeta_omega = 0.05 * flexible.omega[:2]
     damping = np.mean(np.sum(2 * zeta_omega * r.dq**2, axis=1))
-    from rom.blade_element import blade_geometry
-    from rom.flight import dbet_forces
+    from flapwing.rom.blade_element import blade_geometry
+    from flapwing.rom.flight import dbet_forces
 
     geom = blade_geometry(flexible, 10, 2)
     F = dbet_forces(geom, DBETParameters(), r.omega_wing, r.q, r.dq)

@@ -32,12 +32,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-import modal
-from modal.model import _rigid_body_integrals
-from modal.plate import assemble_plate, clamp_transform, make_basis
-from rom.flight import FlightSettings, fly
-from rom.kinematics import Kinematics
-from rom.structure import ModalStructure, modal_acceleration
+from flapwing import modal
+from flapwing.modal.model import _rigid_body_integrals
+from flapwing.modal.plate import assemble_plate, clamp_transform, make_basis
+from flapwing.rom.flight import FlightSettings, fly
+from flapwing.rom.kinematics import Kinematics
+from flapwing.rom.structure import ModalStructure, modal_acceleration
 
 SPAN, CHORD = 0.05, 0.02
 MATERIAL = modal.PlateMaterial(7.3e7, 235.5, 0.17e-3)  # paper's flexible wing

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rom.kinematics import Fourier, Harmonic, Kinematics, Sampled, rotation_matrix
+from flapwing.rom.kinematics import Fourier, Harmonic, Kinematics, Sampled, rotation_matrix
 
 GENERAL = Kinematics(Harmonic(1.0, 7.0, 0.3, 0.1), Harmonic(0.6, 7.0, 1.2, -0.2), Harmonic(0.4, 7.0, -0.5, 0.3))
 T = np.linspace(0.0, 1 / 7.0, 23)

@@ -4,8 +4,8 @@ import meshio
 import numpy as np
 import pytest
 
-import modal
-from modal import MeshError
+from flapwing import modal
+from flapwing.modal import MeshError
 
 SPAN, CHORD = 0.05, 0.02
 GOOD = modal.PlateMaterial(youngs_modulus=7.3e7, density=235.5, thickness=0.17e-3)

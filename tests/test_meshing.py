@@ -8,9 +8,9 @@ import meshio
 import numpy as np
 import pytest
 
-import meshes
-from modal import meshing
-from modal.meshing import (
+from flapwing import meshes
+from flapwing.modal import meshing
+from flapwing.modal.meshing import (
     FREE_EDGE,
     LEADING_EDGE,
     WING,

@@ -4,8 +4,8 @@ import meshio
 import numpy as np
 import pytest
 
-import modal
-from modal.export import plot_modes, write_vtu
+from flapwing import modal
+from flapwing.modal.export import plot_modes, write_vtu
 
 PAPER = modal.PlateMaterial(youngs_modulus=7.3e7, density=235.5, thickness=0.17e-3)
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-import modal
+from flapwing import modal
 from quadrature import duffy_rule
-from modal.plate import Scaling, assemble_plate, clamp_transform, make_basis, n_free_dofs
+from flapwing.modal.plate import Scaling, assemble_plate, clamp_transform, make_basis, n_free_dofs
 
 NU = 0.3
 UNIT = modal.PlateMaterial(youngs_modulus=1e9, density=1000.0, thickness=1e-3, poisson_ratio=NU)

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-import modal
-from rom import plots
-from rom.flight import FlightSettings, fly
-from rom.kinematics import Kinematics
+from flapwing import modal
+from flapwing.rom import plots
+from flapwing.rom.flight import FlightSettings, fly
+from flapwing.rom.kinematics import Kinematics
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -5,7 +5,7 @@ import re
 import shlex
 from pathlib import Path
 
-from rom.cli import main
+from flapwing.rom.cli import main
 
 README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,12 +30,12 @@ def test_walkthrough(tmp_path, monkeypatch, capsys):
     namespace = {}
     for block in _blocks("python"):  # in order: the second block uses the first one's model
         exec(compile(block, "README.md", "exec"), namespace)
-    from rom.kinematics import kinematics_from_dict
+    from flapwing.rom.kinematics import kinematics_from_dict
 
     spec = json.loads(_blocks("json")[0])
     assert kinematics_from_dict(spec).frequency == 10
     import tomllib
 
-    from rom.sweep import expand
+    from flapwing.rom.sweep import expand
 
     assert len(expand(tomllib.loads(_blocks("toml")[0]))) == 7 * 2 + 1

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-import modal
+from flapwing import modal
 from quadrature import duffy_rule
-from rom.structure import ModalStructure, angular_momentum, inertial_moment, mean_power, modal_acceleration
+from flapwing.rom.structure import ModalStructure, angular_momentum, inertial_moment, mean_power, modal_acceleration
 
 MAT = modal.PlateMaterial(7.3e7, 235.5, 0.17e-3)
 RNG = np.random.default_rng(7)

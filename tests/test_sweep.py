@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import meshes
-import modal
-from rom.cli import main
-from rom.flight import fly
-from rom.sweep import case_id, expand, flight_inputs, run_case, run_sweep
+from flapwing import meshes
+from flapwing import modal
+from flapwing.rom.cli import main
+from flapwing.rom.flight import fly
+from flapwing.rom.sweep import case_id, expand, flight_inputs, run_case, run_sweep
 
 SMALL = {"grid": {"f1_hz": [35.0, 50.0, 70.0], "mass_mg": [40.0, 80.0]}}
 
@@ -119,7 +119,7 @@ def test_resume_after_a_kill_loses_nothing(tmp_path):
     spec_file = tmp_path / "spec.json"
     spec_file.write_text(json.dumps(spec))
     folder = tmp_path / "out"
-    cmd = [sys.executable, "-m", "rom.cli", "sweep", str(spec_file), "-o", str(folder), "--workers", "1", "--json"]
+    cmd = [sys.executable, "-m", "flapwing.rom.cli", "sweep", str(spec_file), "-o", str(folder), "--workers", "1", "--json"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ})
     deadline = time.time() + 120
     while time.time() < deadline and len(list((folder / "cases").glob("*.json"))) < 3:

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-import modal
-from rom.blade_element import DBETParameters
-from rom.flight import DivergenceError, FlightSettings, fly
-from rom.kinematics import Harmonic, Kinematics
-from rom.uvlm import uvlm_geometry
-from rom.uvlm2d import UVLMParameters, simulate_plate
+from flapwing import modal
+from flapwing.rom.blade_element import DBETParameters
+from flapwing.rom.flight import DivergenceError, FlightSettings, fly
+from flapwing.rom.kinematics import Harmonic, Kinematics
+from flapwing.rom.uvlm import uvlm_geometry
+from flapwing.rom.uvlm2d import UVLMParameters, simulate_plate
 
 MESH = modal.structured_rectangle(0.05, 0.02, 3, 6)
 PAPER = Kinematics.harmonic()
@@ -78,7 +78,7 @@ def test_energy_balance_with_uvlm(flexible):
     Q and the moment: P_aero = M_aero·Ω + Q·q̇. The air takes energy from a flapping wing."""
     r = fly(flexible, PAPER, SMALL, settings=FlightSettings(tolerance=1e-7))
     damping = np.mean(np.sum(2 * 0.05 * flexible.omega[:2] * r.dq**2, axis=1))
-    from rom.structure import ModalStructure, modal_acceleration
+    from flapwing.rom.structure import ModalStructure, modal_acceleration
 
     s = ModalStructure.from_model(flexible, 2, 0.05)
     kin = PAPER.evaluate(r.time)
@@ -134,7 +134,7 @@ def test_implicit_added_mass_keeps_a_light_wing_stable():
         fly(light, PAPER, replace(SMALL, implicit_added_mass=False))
     r = fly(light, PAPER, SMALL, settings=FlightSettings(tolerance=1e-5))
     assert r.converged and np.isfinite(r.q).all()
-    from rom.uvlm import added_mass
+    from flapwing.rom.uvlm import added_mass
 
     g = uvlm_geometry(light, SMALL, 2)
     ma = added_mass(g.x_nodes, g.phi_nodes, g.phi_vortex, g.width, 1.18, 0.25)

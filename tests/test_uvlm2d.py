@@ -19,7 +19,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import hankel2, sici
 
-from rom.uvlm2d import UVLMParameters, simulate_plate
+from flapwing.rom.uvlm2d import UVLMParameters, simulate_plate
 
 H0 = 0.01  # plunge amplitude [c]
 A0 = np.radians(1.0)  # pitch amplitude
