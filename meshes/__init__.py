@@ -37,7 +37,7 @@ class Planform:
         ``.msh`` file name in this package.
     outline_file : str or None
         Outline ``.json`` file name in this package (None for the rectangle,
-        whose outline is ``modal.meshing.rectangle_outline(0.05, 0.02)``).
+        whose outline is ``modal.outline.rectangle_outline(0.05, 0.02)``).
     description : str
         One-line description.
     """
@@ -107,7 +107,7 @@ def path(name: str = DEFAULT) -> Path:
 def outline_path(name: str) -> Path:
     """Path of the shipped outline ``.json`` of planform ``name``.
 
-    The file is readable with ``modal.meshing.read_outline``.
+    The file is readable with ``modal.outline_io.read_outline``.
 
     Raises
     ------
@@ -120,7 +120,7 @@ def outline_path(name: str) -> Path:
         with_outline = [p.name for p in PLANFORMS.values() if p.outline_file]
         raise ValueError(
             f"planform {name!r} has no shipped outline file (use "
-            f"modal.meshing.rectangle_outline for the rectangle); planforms with an "
+            f"modal.outline.rectangle_outline for the rectangle); planforms with an "
             f"outline: {', '.join(with_outline)}"
         )
     return _HERE / planform.outline_file

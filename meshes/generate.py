@@ -54,7 +54,10 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-from flapwing.modal.meshing import Outline, mesh_planform, mesh_rectangle, write_outline
+from flapwing.modal.meshing import mesh_planform, mesh_rectangle
+from flapwing.modal.outline import Outline
+from flapwing.modal.outline_io import write_outline
+from flapwing.modal.polygon import signed_area
 
 logger = logging.getLogger(__name__)
 
@@ -196,7 +199,7 @@ def polygon_r2(points: np.ndarray) -> float:
     x, y = points.T
     x1, y1 = np.roll(x, -1), np.roll(y, -1)
     iyy = np.sum((x * y1 - x1 * y) * (y**2 + y * y1 + y1**2)) / 12.0
-    return float(np.sqrt(iyy / (_area(points) * y.max() ** 2)))
+    return float(np.sqrt(iyy / (signed_area(points) * y.max() ** 2)))
 
 
 def _arc_length_stations(curve: np.ndarray, eta: np.ndarray, n: int) -> np.ndarray:
@@ -244,14 +247,8 @@ def _outline_points(wing: InsectWing, model_r2: float) -> np.ndarray:
         ])
 
     # The area is affine in the chord scale k: solve for S exactly.
-    a0, a1 = _area(points(0.0)), _area(points(1.0))
+    a0, a1 = signed_area(points(0.0)), signed_area(points(1.0))
     return points((wing.area - a0) / (a1 - a0))
-
-
-def _area(points: np.ndarray) -> float:
-    """Shoelace area [m^2] of a counter-clockwise polygon (n, 2)."""
-    x, y = points.T
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def insect_outline(wing: InsectWing) -> tuple[Outline, dict]:

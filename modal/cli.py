@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .material import PAPER_WING
+
 log = logging.getLogger("flapwing")
 
-#: Table I of the paper: the flexible wing (E = 7.3e7 Pa gives f1 = 40 Hz).
-PAPER_WING = {"modulus": 7.3e7, "poisson": 0.3, "density": 235.5, "thickness": 0.17e-3}
 
 
 def _number(text: str, positive: bool) -> float:
@@ -54,18 +54,20 @@ def _default_size(outline) -> float:
 
 
 def _cmd_mesh(args) -> dict:
-    from . import meshing
+    from .meshing import mesh_planform
+    from .outline import rectangle_outline
+    from .outline_io import read_outline
 
     if args.kind == "rectangle":
         if args.span is None or args.chord is None:
             raise ValueError("mesh rectangle needs --span and --chord [m]")
-        outline = meshing.rectangle_outline(args.span, args.chord)
+        outline = rectangle_outline(args.span, args.chord)
     else:
         if args.points is None:
             raise ValueError("mesh outline needs a POINTS file (CSV or JSON of (x, y) in metres)")
-        outline = meshing.read_outline(args.points)
+        outline = read_outline(args.points)
     size = args.size if args.size is not None else _default_size(outline)
-    mesh = meshing.mesh_planform(outline, size, args.output)
+    mesh = mesh_planform(outline, size, args.output)
     n_tri = sum(len(b.data) for b in mesh.cells if b.type == "triangle")
     return {"file": str(args.output), "n_nodes": int(len(mesh.points)), "n_triangles": int(n_tri),
             "element_size_m": size}

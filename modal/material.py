@@ -12,6 +12,9 @@ from typing import Union
 
 import numpy as np
 
+#: The paper's flexible wing (Table I; E = 7.3e7 Pa gives f1 = 40 Hz): E [Pa], nu [-], rho [kg m^-3], h [m].
+PAPER_WING = {"modulus": 7.3e7, "poisson": 0.3, "density": 235.5, "thickness": 0.17e-3}
+
 
 def _positive_finite_array(name: str, values) -> np.ndarray:
     arr = np.array(values, dtype=float).reshape(-1)

@@ -28,6 +28,8 @@ from typing import Sequence, Union
 
 import numpy as np
 
+from .polygon import counter_clockwise, triangle_areas
+
 log = logging.getLogger(__name__)
 
 LEADING_EDGE = "leading_edge"
@@ -77,7 +79,7 @@ class PlanarMesh:
     @property
     def areas(self) -> np.ndarray:
         """(n_triangles,) triangle areas [m^2]."""
-        return _signed_areas(self.points, self.triangles)
+        return triangle_areas(self.points, self.triangles)
 
     def boundary_edges(self) -> np.ndarray:
         """(n_boundary_edges, 2) node pairs of edges that belong to one triangle only."""
@@ -121,11 +123,6 @@ class PlanarMesh:
         c, s = np.cos(rotation), np.sin(rotation)
         p = self.points @ np.array([[c, s], [-s, c]]) + np.asarray(translation, float)
         return PlanarMesh(p, self.triangles, self.leading_edge)
-
-
-def _signed_areas(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    a, b, c = (points[triangles[:, i]] for i in range(3))
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
 def _sorted_edges(triangles: np.ndarray) -> np.ndarray:
@@ -303,7 +300,7 @@ def check_triangle_mesh(points: np.ndarray, triangles: np.ndarray, *, source: st
             f"{source}: {len(pairs)} pairs of duplicate nodes (closer than {1e-9 * extent:.3g} m), "
             f"e.g. nodes {pairs[0].tolist()} at {p[pairs[0, 0]].tolist()}; merge them"
         )
-    area = _signed_areas(p, t)
+    area = triangle_areas(p, t)
     tiny = np.abs(area) <= 1e-10 * extent**2
     if tiny.any():
         raise MeshError(f"{source}: {int(tiny.sum())} degenerate (zero-area) triangles: {_first(np.flatnonzero(tiny))}")
@@ -311,7 +308,7 @@ def check_triangle_mesh(points: np.ndarray, triangles: np.ndarray, *, source: st
     if negative.any():
         # node order is a convention: store every triangle counter-clockwise (+z normal)
         log.info("%s: re-ordered %d clockwise triangles to counter-clockwise", source, int(negative.sum()))
-        t = np.where(negative[:, None], t[:, [0, 2, 1]], t)
+        t = counter_clockwise(t, area)
     # inverted (folded) elements: with all triangles CCW, the two triangles on an interior edge
     # must traverse it in opposite directions; a directed edge used twice marks an overlap.
     directed = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])

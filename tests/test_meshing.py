@@ -1,7 +1,8 @@
-"""Tests of modal.meshing (outlines, gmsh meshing, mesh files) and the shipped meshes."""
+"""Tests of modal.outline, modal.outline_io and modal.meshing (outlines, outline files, gmsh meshing) and the shipped meshes."""
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import meshio
@@ -9,19 +10,9 @@ import numpy as np
 import pytest
 
 from flapwing import meshes
-from flapwing.modal import meshing
-from flapwing.modal.meshing import (
-    FREE_EDGE,
-    LEADING_EDGE,
-    WING,
-    Outline,
-    default_leading_edge,
-    mesh_planform,
-    mesh_rectangle,
-    read_outline,
-    rectangle_outline,
-    write_outline,
-)
+from flapwing.modal.meshing import FREE_EDGE, LEADING_EDGE, WING, mesh_planform, mesh_rectangle
+from flapwing.modal.outline import Outline, default_leading_edge, rectangle_outline
+from flapwing.modal.outline_io import read_outline, write_outline
 
 SPAN, CHORD, SIZE = 0.05, 0.02, 0.004
 #: r2 targeted by meshes/generate.py (Ellington 1984 / published values).
@@ -459,6 +450,8 @@ def test_shipped_rectangle_matches_generator():
     assert np.array_equal(triangles(shipped), triangles(fresh))
 
 
-def test_module_exports():
-    for name in meshing.__all__:
-        assert hasattr(meshing, name)
+@pytest.mark.parametrize("module", ["meshing", "outline", "outline_io", "polygon"])
+def test_module_exports(module):
+    mod = importlib.import_module(f"flapwing.modal.{module}")
+    for name in mod.__all__:
+        assert hasattr(mod, name)
