@@ -25,16 +25,22 @@ a pressure part normal to the local chord and a skin-friction part along U; F·V
 air only resists). ``tests/test_blade_element.py`` derives it from the lift/drag form.
 
 Forces act at the quarter-chord point R_qc = (x_qc, y, W_qc); they give Q_k = Σ F_z φ_k(qc)
-(Eq. 12) and M_aero = Σ R_qc × F. Arrays: (n_blades, 3) with wing-frame components last.
+(Eq. 12) and M_aero = Σ R_qc × F (:mod:`rom.loads`). Arrays: (n_blades, 3) with wing-frame
+components last. The loads are re-evaluated at every Runge-Kutta stage of the coupled integrator
+(:mod:`rom.integrator`): one monolithic explicit scheme, no added mass (M_a = 0).
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numba import njit
+
+from .aero import AIR_DENSITY, AeroModel, Prepared
+from .loads import generalized_force, resultant
 
 THETA_MODES = {"slope": 0, "chord": 1}
 REFERENCES = {"deformed": 0, "undeformed": 1}
@@ -47,7 +53,7 @@ class DBETParameters:
     pressure_coefficient: float = 2.9  #: C_P
     drag_coefficient: float = 0.1  #: C_D0
     n_blades: int = 10
-    air_density: float = 1.18
+    air_density: float = AIR_DENSITY
     theta: Literal["slope", "chord"] = "slope"
     angle_reference: Literal["deformed", "undeformed"] = "deformed"
 
@@ -122,49 +128,120 @@ def blade_geometry(model, n_blades: int, n_modes: int) -> BladeGeometry:
                          dphi[1].copy(), phi[2].copy(), phi[3].copy())
 
 
+#: The compiled DBET's constant inputs. Geometry (n_b,) and mode shapes (n_b, n_modes) as in
+#: BladeGeometry (x_qc, x_tqc the quarter- and three-quarter-chord x [m]); rho [kg m^-3], cp, cd0 [-];
+#: theta_mode and reference the integer codes of THETA_MODES and REFERENCES.
+DBETKernel = namedtuple("DBETKernel", ["y", "x_qc", "x_tqc", "chord", "width", "phi_qc", "phi_tqc", "dphi_dx_tqc",
+                                       "phi_le", "phi_te", "rho", "cp", "cd0", "theta_mode", "reference"])
+#: Scratch: forces, points (n_b, 3) the blade forces [N] and their quarter-chord points [m].
+DBETState = namedtuple("DBETState", ["forces", "points"])
+
+
+def dbet_kernel(geom: BladeGeometry, params: DBETParameters) -> DBETKernel:
+    return DBETKernel(geom.y, geom.x_qc, geom.x_tqc, geom.chord, geom.width, geom.phi_qc, geom.phi_tqc,
+                      geom.dphi_dx_tqc, geom.phi_le, geom.phi_te, float(params.air_density),
+                      float(params.pressure_coefficient), float(params.drag_coefficient), THETA_MODES[params.theta],
+                      REFERENCES[params.angle_reference])
+
+
 @njit(cache=True)
-def blade_forces(omega, q, dq, y, x_tqc, chord, width, phi_tqc, dphi_dx_tqc, phi_le, phi_te,
-                 rho, cp, cd0, theta_mode, reference, out):
+def blade_forces(g, omega, q, dq, out):
     """DBET forces (n_b, 3) [N] in the wing frame, written into ``out``; returns the number of blades.
 
-    omega (3,) Ω [rad/s]; q, dq (n_m,) modal coordinates and rates; geometry as in BladeGeometry;
-    theta_mode and reference are the integer codes of THETA_MODES and REFERENCES.
+    g : DBETKernel; omega (3,) Ω [rad/s]; q, dq (n_m,) modal coordinates and rates.
     """
-    nb, nm = phi_tqc.shape
+    nb, nm = g.phi_tqc.shape
     for j in range(nb):
         w = 0.0
         dw = 0.0
         for k in range(nm):
-            w += phi_tqc[j, k] * q[k]
-            dw += phi_tqc[j, k] * dq[k]
-        x = x_tqc[j]
-        yy = y[j]
+            w += g.phi_tqc[j, k] * q[k]
+            dw += g.phi_tqc[j, k] * dq[k]
+        x = g.x_tqc[j]
+        yy = g.y[j]
         # V = Ω × (x, y, w) + dw e_z ; only the x and z components enter a blade element
         vx = omega[1] * w - omega[2] * yy
         vz = omega[0] * yy - omega[1] * x + dw
-        if theta_mode == 0:
+        if g.theta_mode == 0:
             slope = 0.0
             for k in range(nm):
-                slope += dphi_dx_tqc[j, k] * q[k]
+                slope += g.dphi_dx_tqc[j, k] * q[k]
             theta = np.arctan(slope)
         else:
             rise = 0.0
             for k in range(nm):
-                rise += (phi_te[j, k] - phi_le[j, k]) * q[k]
-            theta = np.arctan2(rise, chord[j])
+                rise += (g.phi_te[j, k] - g.phi_le[j, k]) * q[k]
+            theta = np.arctan2(rise, g.chord[j])
         nx = -np.sin(theta)
         nz = np.cos(theta)
         ux = -vx
         uz = -vz
         speed = np.sqrt(ux * ux + uz * uz)
-        kq = 0.5 * rho * chord[j] * width[j] * speed
-        if reference == 0:
+        kq = 0.5 * g.rho * g.chord[j] * g.width[j] * speed
+        if g.reference == 0:
             un = ux * nx + uz * nz
             fx, fz = ux, uz
         else:  # angle of attack from the undeformed x axis (Eq. 19 literally), forces rotated by θ
             un = uz
             fx, fz = ux * nz + uz * nx, uz * nz - ux * nx
-        out[j, 0] = kq * (cp * un * nx + cd0 * fx)
+        out[j, 0] = kq * (g.cp * un * nx + g.cd0 * fx)
         out[j, 1] = 0.0
-        out[j, 2] = kq * (cp * un * nz + cd0 * fz)
+        out[j, 2] = kq * (g.cp * un * nz + g.cd0 * fz)
     return nb
+
+
+@njit(cache=True)
+def dbet_step_load(g, state, q, dq, omega, step, G, loads):
+    """Step hook (rom.aero): the wing's force and moment about O at the step's start; G unchanged."""
+    blade_forces(g, omega, q, dq, state.forces)
+    nb, nm = g.phi_qc.shape
+    for j in range(nb):
+        w = 0.0
+        for k in range(nm):
+            w += g.phi_qc[j, k] * q[k]
+        state.points[j, 0] = g.x_qc[j]
+        state.points[j, 1] = g.y[j]
+        state.points[j, 2] = w
+    for k in range(6):
+        loads[k] = 0.0
+    resultant(state.points, state.forces, loads)
+
+
+@njit(cache=True)
+def dbet_stage_load(g, state, q, dq, omega, out):
+    """Stage hook (rom.aero): Q_k of the blade forces at their quarter-chord points (Eq. 12)."""
+    blade_forces(g, omega, q, dq, state.forces)
+    generalized_force(state.forces[:, 2], g.phi_qc, out)
+
+
+@njit(cache=True)
+def _force_history(g, om, q, dq):
+    n_t = q.shape[0]
+    out = np.zeros((n_t, g.y.size, 3))
+    for i in range(n_t):
+        blade_forces(g, om[i], q[i], dq[i], out[i])
+    return out
+
+
+def dbet_forces(geom: BladeGeometry, params: DBETParameters, omega_wing, q, dq) -> np.ndarray:
+    """Blade forces (n_t, n_b, 3) [N], wing frame, for Ω (n_t, 3) and q, q̇ (n_t, n_modes)."""
+    c = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+    return _force_history(dbet_kernel(geom, params), c(omega_wing), c(q), c(dq))
+
+
+def prepare(model, params: DBETParameters, setup) -> Prepared:
+    """Blade strips of the planform with the retained modes sampled on them (rom.aero)."""
+    geom = blade_geometry(model, params.n_blades, setup.structure.n_modes)
+    nm = setup.structure.n_modes
+    return Prepared(dbet_kernel(geom, params), DBETState(np.zeros((geom.n_blades, 3)), np.zeros((geom.n_blades, 3))),
+                    np.zeros((nm, nm)), {"n_blades": params.n_blades})
+
+
+def from_config(config) -> DBETParameters:
+    return DBETParameters(pressure_coefficient=config.cp, drag_coefficient=config.cd0,
+                          n_blades=config.blades or DBETParameters.n_blades, air_density=config.air_density,
+                          theta=config.theta, angle_reference=config.angle_reference)
+
+
+MODEL = AeroModel("dbet", DBETParameters, 100, DBETKernel, prepare, dbet_step_load, dbet_stage_load, from_config,
+                  "deformable blade element theory (quasi-steady strips, Sec. II B 2)")

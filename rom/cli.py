@@ -16,103 +16,39 @@ from pathlib import Path
 
 import numpy as np
 
-from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, check_material_arguments, finite,
-                       modal_model, positive, positive_int, write_outputs)
+from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, check_material_arguments,
+                                modal_model, positive_int, write_outputs)
+
+from .models import MODELS
 
 log = logging.getLogger("flapwing")
 
 
-def _non_negative(text: str) -> float:
-    v = finite(text)
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
-
-
 def add_flight_options(p: argparse.ArgumentParser) -> None:
-    """Kinematics (Table I defaults), DBET (Table II defaults) and time-integration options."""
-    k = p.add_argument_group("kinematics (paper Table I defaults; angles in degrees)")
-    k.add_argument("--frequency", type=positive, default=10.0, help="flapping frequency f [Hz] (default 10)")
-    for angle, amp, phase in (("roll", 60.0, 0.0), ("pitch", 45.0, 90.0), ("yaw", 0.0, 0.0)):
-        k.add_argument(f"--{angle}-amplitude", type=finite, default=amp, metavar="DEG",
-                       help=f"{angle} amplitude [deg] (default {amp:g})")
-        k.add_argument(f"--{angle}-phase", type=finite, default=phase, metavar="DEG",
-                       help=f"{angle} phase [deg] (default {phase:g})")
-        k.add_argument(f"--{angle}-offset", type=finite, default=0.0, metavar="DEG", help=f"{angle} offset [deg]")
-    k.add_argument("--kinematics", metavar="FILE",
-                   help="JSON file with Fourier series or sampled angles (README); overrides the options above")
-    a = p.add_argument_group("aerodynamics (paper Table II defaults)")
-    a.add_argument("--air-density", type=_non_negative, default=1.18, help="air density [kg/m^3] (default 1.18)")
-    a.add_argument("--blades", type=positive_int, help="blades across the span (default: 10 DBET, 20 UVLM)")
-    a.add_argument("--cp", type=_non_negative, default=2.9, help="pressure coefficient C_P (default 2.9)")
-    a.add_argument("--cd0", type=_non_negative, default=0.1, help="drag offset coefficient C_D0 (default 0.1)")
-    a.add_argument("--theta", choices=("slope", "chord"), default="slope",
-                   help="local deformation angle: slope at 3/4 chord (default) or chord line")
-    a.add_argument("--angle-reference", choices=("deformed", "undeformed"), default="deformed",
-                   help="angle of attack from the deformed chord (default) or the x axis (Eq. 19 literally)")
-    a.add_argument("--panels", type=positive_int, default=20, help="UVLM panels per blade (default 20)")
-    a.add_argument("--wake-vortices", type=positive_int, default=100,
-                   help="UVLM wake vortices kept per blade, newest first (default 100)")
-    a.add_argument("--cutoff", type=positive, default=0.25,
-                   help="UVLM vortex cut-off radius as a fraction of the local chord (default 0.25)")
-    a.add_argument("--vacuum", action="store_true", help="no aerodynamic loads (structure and inertia only)")
-    s = p.add_argument_group("structure and time integration")
-    s.add_argument("--retain", type=positive_int, default=2, metavar="N",
-                   help="modes retained in the flight (default 2, as the paper)")
-    s.add_argument("--damping", type=_non_negative, default=0.05, help="modal damping ratio (default 0.05)")
-    s.add_argument("--steps-per-wingbeat", type=positive_int,
-                   help="output steps per wingbeat (default: Table II, 100 for DBET, 200 for UVLM)")
-    s.add_argument("--wingbeats", type=positive_int, help="run exactly this many wingbeats (default: to --tolerance)")
-    s.add_argument("--tolerance", type=positive, default=1e-6,
-                   help="steady state: relative change of q between wingbeats (default 1e-6)")
-    s.add_argument("--max-wingbeats", type=positive_int, default=200, help="give up after this many (200)")
+    """Every :class:`rom.config.FlightConfig` field as an option (Table I/II defaults), plus the
+    output options of a flight."""
+    from .config import add_cli_options
+
+    add_cli_options(p)
+    p.add_argument("--vacuum", action="store_const", const="vacuum", dest="model",
+                   help="no aerodynamic loads (structure and inertia only): the same as --model vacuum")
     p.add_argument("--no-plots", action="store_true", help="write the summary and history only")
 
 
-def _kinematics(args):
-    from .kinematics import Kinematics, kinematics_from_dict
-
-    if args.kinematics:
-        try:
-            spec = json.loads(Path(args.kinematics).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(f"cannot read kinematics file {args.kinematics!r}: {exc}") from None
-        return kinematics_from_dict(spec)
-    d = np.deg2rad
-    return Kinematics.harmonic(
-        args.frequency, d(args.roll_amplitude), d(args.pitch_amplitude), d(args.yaw_amplitude),
-        d(args.roll_phase), d(args.pitch_phase), d(args.yaw_phase),
-        d(args.roll_offset), d(args.pitch_offset), d(args.yaw_offset))
-
-
 def _flight_inputs(args):
-    """Everything a flight needs, validated before it runs."""
-    from .blade_element import DBETParameters
-    from .flight import FlightSettings
+    """The run configuration and everything a flight needs, validated before it runs."""
+    from .config import config_from_cli
 
-    from .uvlm2d import UVLMParameters
-
-    kinematics = _kinematics(args)
-    if args.vacuum:
-        aero = None
-    elif getattr(args, "model", "dbet") == "uvlm":
-        aero = UVLMParameters(args.panels, args.wake_vortices, args.cutoff, args.blades or 20, args.air_density)
-    else:
-        aero = DBETParameters(args.cp, args.cd0, args.blades or 10, args.air_density, args.theta,
-                              args.angle_reference)
-    settings = FlightSettings(args.steps_per_wingbeat, args.wingbeats, args.tolerance,
-                              min(3, args.max_wingbeats), args.max_wingbeats)
-    return kinematics, aero, settings
+    config = config_from_cli(args)
+    return config, config.inputs()
 
 
 def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
-    from .flight import fly
-
-    kinematics, aero, settings = inputs
-    if args.retain > model.n_modes:
-        raise ValueError(f"--retain {args.retain} exceeds the {model.n_modes} modes in the modal model")
+    config, built = inputs
+    if config.retain > model.n_modes:
+        raise ValueError(f"--retain {config.retain} exceeds the {model.n_modes} modes in the modal model")
     out.mkdir(parents=True, exist_ok=True)
-    result = fly(model, kinematics, aero, n_modes=args.retain, damping=args.damping, settings=settings)
+    result = config.fly(model, built)
     summary = result.summary()
     summary["history"] = result.save_history(out / "history.csv")
     if not args.no_plots:
@@ -128,8 +64,7 @@ def _cmd_fly(args) -> dict:
     inputs = _flight_inputs(args)  # all checks before loading anything heavy
     model = load(args.modes)
     out = Path(args.output)
-    label = "vacuum" if args.vacuum else args.model
-    summary = {"modal_model": args.modes, **_fly_and_write(model, args, inputs, out, label)}
+    summary = {"modal_model": args.modes, **_fly_and_write(model, args, inputs, out, args.model)}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     summary["summary"] = str(out / "summary.json")
     return summary
@@ -145,7 +80,7 @@ def _cmd_run(args) -> dict:
     args.mesh = str(meshes.path(meshes.DEFAULT))
     model = modal_model(args)
     files = write_outputs(model, str(out / "modes.npz"), str(out / "modes.vtu"), str(out / "modes.png"))
-    flight = _fly_and_write(model, args, inputs, out, "vacuum" if args.vacuum else args.model)
+    flight = _fly_and_write(model, args, inputs, out, args.model)
     summary = {"wing": meshes.DEFAULT, "mesh": args.mesh, "modes": {**model.summary(), **files}, "flight": flight}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     summary["summary"] = str(out / "summary.json")
@@ -178,7 +113,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     pf = sub.add_parser("fly", help="fly a modal model with prescribed kinematics (DBET, UVLM or vacuum)")
     pf.add_argument("modes", help="modal model file written by `flapwing modes` (.npz)")
-    pf.add_argument("--model", choices=("dbet", "uvlm"), default="dbet", help="aerodynamic model (default dbet)")
     add_flight_options(pf)
     pf.add_argument("-o", "--output", required=True, help="output folder")
     pf.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -186,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ps = sub.add_parser("sweep", help="run a parameter sweep (resumable): 'paper' (Fig. 12) or a TOML/JSON spec")
     ps.add_argument("spec", help="'paper' for the built-in Fig. 12 study, or a sweep spec file (.toml or .json)")
-    ps.add_argument("--model", choices=("dbet", "uvlm"), help="aerodynamic model for every case (default dbet)")
+    ps.add_argument("--model", choices=sorted(MODELS), help="aerodynamic model for every case (default dbet)")
     ps.add_argument("-o", "--output", required=True, help="output folder (an interrupted sweep resumes there)")
     ps.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     ps.add_argument("--scheduler", metavar="ADDRESS",
@@ -196,7 +130,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     pr = sub.add_parser("run", help="the default job: modes of the shipped default wing, then a DBET flight")
     add_material_options(pr, PAPER_WING)
-    pr.add_argument("--model", choices=("dbet", "uvlm"), default="dbet", help="aerodynamic model (default dbet)")
     add_flight_options(pr)
     pr.add_argument("-o", "--output", default="flapwing-output", help="output folder (default flapwing-output)")
     pr.set_defaults(func=_cmd_run)

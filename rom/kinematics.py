@@ -24,6 +24,15 @@ from typing import Protocol, Union
 import numpy as np
 
 
+#: The paper's Table I kinematics: 10 Hz, roll 60° and pitch 45° at 90° phase, no yaw (degrees, Hz).
+TABLE_I = {
+    "frequency_hz": 10.0,
+    "roll_amplitude_deg": 60.0, "roll_phase_deg": 0.0, "roll_offset_deg": 0.0,
+    "pitch_amplitude_deg": 45.0, "pitch_phase_deg": 90.0, "pitch_offset_deg": 0.0,
+    "yaw_amplitude_deg": 0.0, "yaw_phase_deg": 0.0, "yaw_offset_deg": 0.0,
+}
+
+
 def _finite(name: str, value) -> float:
     try:
         v = float(value)
@@ -193,10 +202,16 @@ class Kinematics:
         return 1.0 / self.frequency
 
     @classmethod
-    def harmonic(cls, frequency: float = 10.0, roll_amplitude: float = np.deg2rad(60.0),
-                 pitch_amplitude: float = np.deg2rad(45.0), yaw_amplitude: float = 0.0,
-                 roll_phase: float = 0.0, pitch_phase: float = np.deg2rad(90.0), yaw_phase: float = 0.0,
-                 roll_offset: float = 0.0, pitch_offset: float = 0.0, yaw_offset: float = 0.0) -> "Kinematics":
+    def harmonic(cls, frequency: float = TABLE_I["frequency_hz"],
+                 roll_amplitude: float = np.deg2rad(TABLE_I["roll_amplitude_deg"]),
+                 pitch_amplitude: float = np.deg2rad(TABLE_I["pitch_amplitude_deg"]),
+                 yaw_amplitude: float = np.deg2rad(TABLE_I["yaw_amplitude_deg"]),
+                 roll_phase: float = np.deg2rad(TABLE_I["roll_phase_deg"]),
+                 pitch_phase: float = np.deg2rad(TABLE_I["pitch_phase_deg"]),
+                 yaw_phase: float = np.deg2rad(TABLE_I["yaw_phase_deg"]),
+                 roll_offset: float = np.deg2rad(TABLE_I["roll_offset_deg"]),
+                 pitch_offset: float = np.deg2rad(TABLE_I["pitch_offset_deg"]),
+                 yaw_offset: float = np.deg2rad(TABLE_I["yaw_offset_deg"])) -> "Kinematics":
         """Harmonic roll, pitch, yaw; the defaults are the paper's Table I (radians, Hz)."""
         return cls(Harmonic(roll_amplitude, frequency, roll_phase, roll_offset),
                    Harmonic(pitch_amplitude, frequency, pitch_phase, pitch_offset),

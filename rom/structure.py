@@ -22,9 +22,15 @@ q (n_t, n_modes). SI units.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+
+PAPER_RETAINED_MODES = 2  #: modes the paper retains (Sec. III)
+PAPER_DAMPING = 0.05  #: the paper's modal damping ratio ζ (Table I)
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,7 +73,7 @@ class ModalStructure:
         return self.omega.size
 
     @classmethod
-    def from_model(cls, model, n_modes: int | None = 2, damping=0.05) -> "ModalStructure":
+    def from_model(cls, model, n_modes: int | None = PAPER_RETAINED_MODES, damping=PAPER_DAMPING) -> "ModalStructure":
         """The first ``n_modes`` modes of a :class:`modal.ModalModel` (all if None), ζ = ``damping``."""
         n = model.n_modes if n_modes is None else int(n_modes)
         if not 1 <= n <= model.n_modes:
@@ -80,10 +86,41 @@ class ModalStructure:
         return self.omega**2 - (omega_wing[:, 0] ** 2 + omega_wing[:, 1] ** 2)[:, None]
 
 
+#: The compiled view of the retained modes: omega, zeta (n,) [rad/s, -]; a, b (n, 3) [kg^1/2 m].
+ModesKernel = namedtuple("ModesKernel", ["omega", "zeta", "a", "b"])
+
+
+@njit(cache=True)
+def eq9_acceleration(modes, omega, domega, q, dq, out):
+    """Eq. 9 without Q_k at one instant: q̈ into ``out`` (n,), the one implementation of Eq. 9.
+
+    modes : any named tuple with the fields of :data:`ModesKernel`; omega, domega (3,) Ω and dΩ/dt
+    [rad/s, rad/s²]; q, dq (n,).
+    q̈_k = dΩ/dt · b_k - Ω_z Ω · a_k - 2 ζ_k ω_k q̇_k - [ω_k² - (Ω_x² + Ω_y²)] q_k.
+    """
+    omega_n, zeta, a, b = modes.omega, modes.zeta, modes.a, modes.b
+    w0, w1, w2 = omega[0], omega[1], omega[2]
+    soft = w0 * w0 + w1 * w1
+    for m in range(q.size):
+        forcing = domega[0] * b[m, 0] + domega[1] * b[m, 1] + domega[2] * b[m, 2] \
+            - w2 * (w0 * a[m, 0] + w1 * a[m, 1] + w2 * a[m, 2])
+        out[m] = forcing - 2.0 * zeta[m] * omega_n[m] * dq[m] - (omega_n[m] * omega_n[m] - soft) * q[m]
+
+
+@njit(cache=True)
+def _eq9_history(modes, omega, domega, q, dq):
+    out = np.empty(q.shape)
+    for i in range(q.shape[0]):
+        eq9_acceleration(modes, omega[i], domega[i], q[i], dq[i], out[i])
+    return out
+
+
 def modal_acceleration(s: ModalStructure, omega_wing, domega_wing, q, dq, generalized_force=0.0) -> np.ndarray:
-    """q̈ (n_t, n) from Eq. 9 for Ω, dΩ/dt (n_t, 3) and q, q̇, Q (n_t, n)."""
-    forcing = domega_wing @ s.b.T - omega_wing[:, 2:3] * (omega_wing @ s.a.T)
-    return forcing + generalized_force - 2 * s.damping * s.omega * dq - s.softened_stiffness(omega_wing) * q
+    """q̈ (n_t, n) from Eq. 9 (:func:`eq9_acceleration`) for Ω, dΩ/dt (n_t, 3), q, q̇ (n_t, n) and Q_k
+    (broadcast to (n_t, n))."""
+    c = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+    free = _eq9_history(ModesKernel(s.omega, s.damping, s.a, s.b), c(omega_wing), c(domega_wing), c(q), c(dq))
+    return free + generalized_force
 
 
 def angular_momentum(s: ModalStructure, omega_wing, q, dq) -> np.ndarray:

@@ -28,21 +28,23 @@ is replaced by an implicit one, exact where the linearisation holds and first-or
 dt where it does not (large deflection, the shed vortex's position). No sub-iterations are needed,
 so a step costs one UVLM solve; RK4 sub-steps keep ω_max h <= 0.3.
 
-The whole time loop is compiled; the blades of one step are advanced in parallel threads.
+The lattice is the ``step_load`` of the coupled integrator (:mod:`rom.integrator`, advanced once
+per output step); the blades of one step are advanced in parallel threads.
 """
 
 from __future__ import annotations
 
-import time
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
 
+from .aero import AeroModel, Prepared, no_stage_load
 from .blade_element import blade_strips
-from .flight import FlightSettings, flight_result, flight_setup, modal_rhs, state_status, wingbeat_change
 from .kinematics import Kinematics
-from .uvlm2d import UVLMParameters, plate_step
+from .loads import generalized_force, resultant
+from .uvlm2d import PlateParams, UVLMParameters, backward_difference, plate_step
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,10 +82,27 @@ def uvlm_geometry(model, params: UVLMParameters, n_modes: int) -> UVLMGeometry:
                         phi[n_nodes:].reshape(nb, npan, n_modes).copy())
 
 
+#: Constant inputs of the compiled strip UVLM: blades y, width (n_b,) [m]; x_nodes (n_b, N_p + 1) [m];
+#: phi_nodes (n_b, N_p + 1, n_modes), phi_vortex (n_b, N_p, n_modes); rco (n_b,) cut-off radii [m];
+#: rho [kg m^-3]; shed_fraction [-]; dt the output step [s]; added_mass M_a (n_modes, n_modes).
+StripKernel = namedtuple("StripKernel", ["y", "width", "x_nodes", "phi_nodes", "phi_vortex", "rco", "rho",
+                                         "shed_fraction", "dt", "added_mass"])
+#: The lattice's state: wake (n_b, n_wake, 3) (x, z, Γ) per blade, n_wake (n_b,) in use; gam,
+#: gprev, gprev2 (n_b, N_p) bound strengths now, one and two steps ago; force, points (n_b, N_p, 2)
+#: panel forces per unit span [N/m] and their points; dq1, dq2 (n_modes,) q̇ one and two steps ago.
+StripState = namedtuple("StripState", ["wake", "n_wake", "gam", "gprev", "gprev2", "force", "points", "dq1", "dq2"])
+
+
 @njit(cache=True, parallel=True)
-def _aero_step(q, dq, om, y, width, x_nodes, phi_nodes, phi_vortex, rco, rho, shed_fraction, dt, n_wake_max,
-               wake, n_wake, gam, gprev, gprev2, step, force, points, Q, total):
-    """Solve every blade's UVLM at one instant; Q (n_m,), total (6,) = force (3) and moment (3) about O."""
+def strip_step(g, st, q, dq, om, step, Q, total):
+    """Solve every blade's UVLM at one instant; Q (n_m,) Eq. 12, total (6,) force (3) and moment (3)
+    about O (both overwritten)."""
+    # locals, not tuple attributes, inside the parallel loop: numba's parfors drop writes made
+    # through a named tuple's array attributes
+    y, width, x_nodes, phi_nodes, phi_vortex, rco = g.y, g.width, g.x_nodes, g.phi_nodes, g.phi_vortex, g.rco
+    dt, rho, shed_fraction = g.dt, g.rho, g.shed_fraction
+    wake, n_wakes, gam, gprev, gprev2, force, points = st.wake, st.n_wake, st.gam, st.gprev, st.gprev2, st.force, \
+        st.points
     nb, nn = x_nodes.shape
     nm = q.size
     blade_q = np.zeros((nb, nm))
@@ -100,21 +119,21 @@ def _aero_step(q, dq, om, y, width, x_nodes, phi_nodes, phi_vortex, rco, rho, sh
             nodes[i, 0] = x_nodes[b, i]
             nodes[i, 1] = w
             vdef[i, 1] = dw
-        n_wake[b], _ = plate_step(nodes, vdef, -om[2] * y[b], om[0] * y[b], om[1], dt, rho, rco[b], shed_fraction,
-                                  wake[b], n_wake_max, n_wake[b], gam[b], gprev[b], gprev2[b], step, force[b],
-                                  points[b])
+        par = PlateParams(dt, rho, rco[b], shed_fraction)
+        n_wake, _ = plate_step((nodes, vdef), (-om[2] * y[b], om[0] * y[b], om[1]), par, wake[b],
+                               n_wakes[b], (gam[b], gprev[b], gprev2[b]), step, (force[b], points[b]))
+        n_wakes[b] = n_wake
+        # the panel forces (fx, 0, fz) of the strip at (px, y_b, pz)
+        f3 = np.zeros((nn - 1, 3))
+        r3 = np.empty((nn - 1, 3))
         for i in range(nn - 1):
-            fx = force[b, i, 0] * width[b]
-            fz = force[b, i, 1] * width[b]
-            px, pz = points[b, i, 0], points[b, i, 1]
-            blade_total[b, 0] += fx
-            blade_total[b, 2] += fz
-            # moment about O of (fx, 0, fz) at (px, y_b, pz)
-            blade_total[b, 3] += y[b] * fz
-            blade_total[b, 4] += pz * fx - px * fz
-            blade_total[b, 5] += -y[b] * fx
-            for m in range(nm):
-                blade_q[b, m] += fz * phi_vortex[b, i, m]
+            f3[i, 0] = force[b, i, 0] * width[b]
+            f3[i, 2] = force[b, i, 1] * width[b]
+            r3[i, 0] = points[b, i, 0]
+            r3[i, 1] = y[b]
+            r3[i, 2] = points[b, i, 1]
+        resultant(r3, f3, blade_total[b])
+        generalized_force(f3[:, 2], phi_vortex[b], blade_q[b])
         for i in range(nn - 1):
             gprev2[b, i] = gprev[b, i]
             gprev[b, i] = gam[b, i]
@@ -127,51 +146,6 @@ def _aero_step(q, dq, om, y, width, x_nodes, phi_nodes, phi_vortex, rco, rho, sh
             Q[m] += blade_q[b, m]
         for k in range(6):
             total[k] += blade_total[b, k]
-
-
-@njit(cache=True)
-def _accel(k, q, dq, om, dom, omega_n, zeta, a, b, G, minv, out, tmp):
-    """q̈ = (1 + M_a)⁻¹ (Eq. 9 terms + G) at kinematics sample k, into ``out``."""
-    modal_rhs(k, q, dq, om, dom, omega_n, zeta, a, b, tmp)
-    for m in range(q.size):
-        tmp[m] += G[m]
-    for m in range(q.size):
-        acc = 0.0
-        for j in range(q.size):
-            acc += minv[m, j] * tmp[j]
-        out[m] = acc
-
-
-@njit(cache=True)
-def _structure_step(q, dq, G, minv, k0, n_sub, h, n_k, om, dom, omega_n, zeta, a, b):
-    """Advance (q, q̇) over n_sub RK4 sub-steps from kinematics sample k0; the load G is constant
-    and the added mass M_a is implicit: (1 + M_a) q̈ = Eq. 9 terms + G."""
-    nm = q.size
-    k1v, k2v, k3v, k4v, tmp = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
-    tq, tv, k2q, k3q, k4q = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
-    for s in range(n_sub):
-        ka = (k0 + 2 * s) % n_k
-        kb = (ka + 1) % n_k
-        kc = (ka + 2) % n_k
-        _accel(ka, q, dq, om, dom, omega_n, zeta, a, b, G, minv, k1v, tmp)
-        for m in range(nm):
-            tq[m] = q[m] + 0.5 * h * dq[m]
-            tv[m] = dq[m] + 0.5 * h * k1v[m]
-            k2q[m] = tv[m]
-        _accel(kb, tq, tv, om, dom, omega_n, zeta, a, b, G, minv, k2v, tmp)
-        for m in range(nm):
-            tq[m] = q[m] + 0.5 * h * k2q[m]
-            tv[m] = dq[m] + 0.5 * h * k2v[m]
-            k3q[m] = tv[m]
-        _accel(kb, tq, tv, om, dom, omega_n, zeta, a, b, G, minv, k3v, tmp)
-        for m in range(nm):
-            tq[m] = q[m] + h * k3q[m]
-            tv[m] = dq[m] + h * k3v[m]
-            k4q[m] = tv[m]
-        _accel(kc, tq, tv, om, dom, omega_n, zeta, a, b, G, minv, k4v, tmp)
-        for m in range(nm):
-            q[m] += h / 6.0 * (dq[m] + 2.0 * k2q[m] + 2.0 * k3q[m] + k4q[m])
-            dq[m] += h / 6.0 * (k1v[m] + 2.0 * k2v[m] + 2.0 * k3v[m] + k4v[m])
 
 
 @njit(cache=True)
@@ -212,81 +186,24 @@ def added_mass(x_nodes, phi_nodes, phi_vortex, width, rho, shed_fraction):
 
 
 @njit(cache=True)
-def _lagged_acceleration(dq, dq1, dq2, step, dt, out):
-    """The modal acceleration implied by the fluid's backward difference of Γ at this step."""
-    for m in range(dq.size):
-        if step == 0:
-            out[m] = dq[m] / dt
-        elif step == 1:
-            out[m] = (dq[m] - dq1[m]) / dt
-        else:
-            out[m] = (1.5 * dq[m] - 2.0 * dq1[m] + 0.5 * dq2[m]) / dt
-
-
-@njit(cache=True)
-def _integrate(n_steps, n_sub, h, dt, om, dom, omega_n, zeta, a, b, y, width, x_nodes, phi_nodes, phi_vortex,
-               rco, rho, shed_fraction, n_wake_max, min_wb, max_wb, tol, q_limit, ma,
-               hist_q, hist_dq, hist_Q, hist_total, changes):
-    """The coupled loop over wingbeats. Returns (wingbeats run, status, step, mode) as rom.flight."""
-    nb, nn = x_nodes.shape
-    npan = nn - 1
-    nm = omega_n.size
-    n_k = 2 * n_sub * n_steps
-    q = np.zeros(nm)
-    dq = np.zeros(nm)
-    wake = np.zeros((nb, n_wake_max, 3))
-    n_wake = np.zeros(nb, np.int64)
-    gam = np.zeros((nb, npan))
-    gprev = np.zeros((nb, npan))
-    gprev2 = np.zeros((nb, npan))
-    force = np.zeros((nb, npan, 2))
-    points = np.zeros((nb, npan, 2))
+def strip_step_load(g, st, q, dq, om, step, G, loads):
+    """Step hook (rom.aero): advance the lattice once and hold its load over the step, with the
+    implicit added mass: G = Q + M_a q̈_lag, where -M_a q̈_lag is the added-mass part Q already holds
+    (q̈_lag: the acceleration implied by the fluid's backward difference of Γ at this step)."""
+    nm = q.size
     Q = np.zeros(nm)
-    total = np.zeros(6)
-    prev = np.zeros((n_steps, nm))
-    minv = np.linalg.inv(np.eye(nm) + ma)
-    dq1 = np.zeros(nm)
-    dq2 = np.zeros(nm)
-    lag = np.zeros(nm)
-    G = np.zeros(nm)
-    acc = np.zeros(nm)
-    tmp = np.zeros(nm)
-    step = 0
-    for wb in range(max_wb):
-        for i in range(n_steps):
-            k0 = 2 * n_sub * i
-            _aero_step(q, dq, om[k0], y, width, x_nodes, phi_nodes, phi_vortex, rco, rho, shed_fraction, dt,
-                       n_wake_max, wake, n_wake, gam, gprev, gprev2, step, force, points, Q, total)
-            # implicit added mass: G = Q + M_a q̈_lag, where -M_a q̈_lag is the added-mass part Q already holds
-            _lagged_acceleration(dq, dq1, dq2, step, dt, lag)
-            for m in range(nm):
-                G[m] = Q[m]
-                for j in range(nm):
-                    G[m] += ma[m, j] * lag[j]
-            _accel(k0, q, dq, om, dom, omega_n, zeta, a, b, G, minv, acc, tmp)
-            step += 1
-            for m in range(nm):
-                hist_q[i, m] = q[m]
-                hist_dq[i, m] = dq[m]
-                # the generalised force the structure feels: G - M_a q̈ (q̈ of the implicit step)
-                hist_Q[i, m] = G[m]
-                for j in range(nm):
-                    hist_Q[i, m] -= ma[m, j] * acc[j]
-                dq2[m] = dq1[m]
-                dq1[m] = dq[m]
-            for k in range(6):
-                hist_total[i, k] = total[k]
-            for m in range(nm):
-                if not np.isfinite(G[m]):
-                    return wb, 1, i, m
-            _structure_step(q, dq, G, minv, k0, n_sub, h, n_k, om, dom, omega_n, zeta, a, b)
-            status, m = state_status(q, dq, q_limit)
-            if status:
-                return wb, status, i, m
-        changes[wb] = wingbeat_change(hist_q, prev)
-        if wb + 1 >= min_wb and changes[wb] < tol:
-            return wb + 1, 0, 0, 0
-    return max_wb, 3, 0, 0
+    strip_step(g, st, q, dq, om, step, Q, loads)
+    lag = np.empty(nm)
+    for m in range(nm):
+        lag[m] = backward_difference(dq[m], st.dq1[m], st.dq2[m], step, g.dt)
+    for m in range(nm):
+        gm = Q[m]
+        for j in range(nm):
+            gm += g.added_mass[m, j] * lag[j]
+        G[m] += gm
+    for m in range(nm):
+        st.dq2[m] = st.dq1[m]
+        st.dq1[m] = dq[m]
 
 
 def check_time_step(geom: UVLMGeometry, kinematics: Kinematics, dt: float) -> None:
@@ -304,30 +221,30 @@ def check_time_step(geom: UVLMGeometry, kinematics: Kinematics, dt: float) -> No
                          "shed wake vortex would cross the plate in one step; use more steps per wingbeat")
 
 
-def fly_uvlm(model, kinematics: Kinematics, params: UVLMParameters = UVLMParameters(), *, n_modes: int | None = 2,
-             damping=0.05, settings: FlightSettings = FlightSettings()):
-    """Fly with the quasi-3D UVLM (see :func:`rom.flight.fly`, which dispatches here)."""
-    setup = flight_setup(model, kinematics, n_modes, damping, settings, default_steps=200)
-    s, nm, n_steps = setup.structure, setup.structure.n_modes, setup.n_steps
+def prepare(model, params: UVLMParameters, setup) -> Prepared:
+    """Blades, panels, the modes sampled on them, the time-step check and M_a (rom.aero)."""
+    nm = setup.structure.n_modes
     geom = uvlm_geometry(model, params, nm)
     if np.any(geom.chord <= 0):
         raise ValueError("a blade has zero chord: the planform must have a positive chord at every station")
-    check_time_step(geom, kinematics, setup.dt)
-    hist_q = np.zeros((n_steps, nm))
-    hist_dq = np.zeros((n_steps, nm))
-    hist_Q = np.zeros((n_steps, nm))
-    hist_total = np.zeros((n_steps, 6))
-    changes = np.zeros(setup.max_wb)
+    check_time_step(geom, setup.kinematics, setup.dt)
     ma = added_mass(geom.x_nodes, geom.phi_nodes, geom.phi_vortex, geom.width, params.air_density,
                     params.shed_fraction) if params.implicit_added_mass else np.zeros((nm, nm))
-    t0 = time.perf_counter()
-    run, status, step, mode = _integrate(
-        n_steps, setup.n_sub, setup.h, setup.dt, setup.kin_half.angular_velocity, setup.kin_half.angular_acceleration,
-        s.omega, s.damping, s.a, s.b, geom.y, geom.width, geom.x_nodes, geom.phi_nodes, geom.phi_vortex,
-        params.cutoff * geom.chord, params.air_density, params.shed_fraction, params.n_wake, setup.min_wb,
-        setup.max_wb, setup.tol, setup.q_limit, ma, hist_q, hist_dq, hist_Q, hist_total, changes)
-    seconds = time.perf_counter() - t0
-    return flight_result(kinematics, setup, settings, run, status, step, mode, changes, hist_q, hist_dq, hist_Q,
-                         hist_total[:, :3].copy(), hist_total[:, 3:].copy(), seconds, "uvlm",
-                         {"n_blades": params.n_blades, "n_panels": params.n_panels, "n_wake": params.n_wake,
-                          "cutoff": params.cutoff, "added_mass_diagonal": np.diag(ma).tolist()})
+    nb, npan = params.n_blades, params.n_panels
+    kernel = StripKernel(geom.y, geom.width, geom.x_nodes, geom.phi_nodes, geom.phi_vortex, params.cutoff * geom.chord,
+                         float(params.air_density), float(params.shed_fraction), float(setup.dt), ma)
+    state = StripState(np.zeros((nb, params.n_wake, 3)), np.zeros(nb, np.int64), np.zeros((nb, npan)),
+                       np.zeros((nb, npan)), np.zeros((nb, npan)), np.zeros((nb, npan, 2)), np.zeros((nb, npan, 2)),
+                       np.zeros(nm), np.zeros(nm))
+    return Prepared(kernel, state, ma, {"n_blades": params.n_blades, "n_panels": params.n_panels,
+                                        "n_wake": params.n_wake, "cutoff": params.cutoff,
+                                        "added_mass_diagonal": np.diag(ma).tolist()})
+
+
+def from_config(config) -> UVLMParameters:
+    return UVLMParameters(n_panels=config.panels, n_wake=config.wake_vortices, cutoff=config.cutoff,
+                          n_blades=config.blades or UVLMParameters.n_blades, air_density=config.air_density)
+
+
+MODEL = AeroModel("uvlm", UVLMParameters, 200, StripKernel, prepare, strip_step_load, no_stage_load, from_config,
+                  "quasi-3D unsteady vortex lattice (a 2D lattice with a free wake per blade, Sec. II B 3)")

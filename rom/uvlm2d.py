@@ -44,10 +44,13 @@ Signs: Γ > 0 induces downwash (-z) behind it (Eq. 23) and gives a force along +
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from .aero import AIR_DENSITY
 
 TWO_PI = 2.0 * np.pi
 
@@ -60,7 +63,7 @@ class UVLMParameters:
     n_wake: int = 100
     cutoff: float = 0.25  #: r_co as a fraction of the (local) chord
     n_blades: int = 20
-    air_density: float = 1.18
+    air_density: float = AIR_DENSITY
     shed_fraction: float = 0.25  #: where the new wake vortex sits, in units of the TE's travel per step
     implicit_added_mass: bool = True  #: quasi-3D coupling: implicit added mass (False: plain staggering)
 
@@ -105,19 +108,41 @@ def _point_vortex(px, pz, vx, vz, rco2):
     return f * dz, -f * dx
 
 
+#: Constant inputs of one blade's step: dt [s], rho [kg m^-3], rco the wake cut-off radius [m],
+#: shed_fraction [-] (UVLMParameters).
+PlateParams = namedtuple("PlateParams", ["dt", "rho", "rco", "shed_fraction"])
+
+
 @njit(cache=True)
-def plate_step(nodes, vdef, v0x, v0z, w, dt, rho, rco, shed_fraction, wake, n_wake_max, n_wake, gamma, gamma_prev,
-               gamma_prev2, step, force, points):
+def backward_difference(x, x1, x2, step, dt):
+    """dx/dt from x now, one (x1) and two (x2) steps ago: second-order backward differences, first
+    order on the second step and x / dt on the first (x = 0 before the start). The one rule for the
+    unsteady pressure's dΓ/dt and the implicit added mass's lagged acceleration (rom.uvlm)."""
+    if step == 0:
+        return x / dt
+    if step == 1:
+        return (x - x1) / dt
+    return (1.5 * x - 2.0 * x1 + 0.5 * x2) / dt
+
+
+@njit(cache=True)
+def plate_step(panel, frame, par, wake, n_wake, gammas, step, out):
     """Advance one blade's 2D UVLM by one step.
 
-    nodes, vdef : (N_p + 1, 2) node positions and deformation velocities in the frame [m, m/s].
-    v0x, v0z, w : frame velocity V_f(r) = V0 + w (r_z, -r_x) relative to the air.
-    wake : (n_wake_max, 3) wake vortices (x, z, Γ), oldest first; n_wake: how many are in use.
-    gamma, gamma_prev, gamma_prev2 : (N_p,) bound strengths now (output), one and two steps ago.
-    step : number of steps already taken (0 on the first). force, points : (N_p, 2) outputs, the
-    panel force per unit span [N/m] and its point (the vortex point).
-    Returns (new wake count, shed strength).
+    panel = (nodes, vdef) : (N_p + 1, 2) node positions and deformation velocities in the frame [m, m/s].
+    frame = (v0x, v0z, w) : frame velocity V_f(r) = V0 + w (r_z, -r_x) relative to the air.
+    par : PlateParams. wake : (n_wake_max, 3) wake vortices (x, z, Γ), oldest first; n_wake: how
+    many are in use. gammas = (gamma, gamma_prev, gamma_prev2) : (N_p,) bound strengths now
+    (output), one and two steps ago. step : number of steps already taken (0 on the first).
+    out = (force, points) : (N_p, 2) outputs, the panel force per unit span [N/m] and its point
+    (the vortex point). Returns (new wake count, shed strength).
     """
+    nodes, vdef = panel
+    v0x, v0z, w = frame
+    dt, rho, rco, shed_fraction = par.dt, par.rho, par.rco, par.shed_fraction
+    gamma, gamma_prev, gamma_prev2 = gammas
+    force, points = out
+    n_wake_max = wake.shape[0]
     npan = nodes.shape[0] - 1
     rco2 = rco * rco
     px = np.empty(npan)
@@ -196,12 +221,7 @@ def plate_step(nodes, vdef, v0x, v0z, w, dt, rho, rco, shed_fraction, wake, n_wa
         cum += sol[i]
         cum1 += gamma_prev[i]
         cum2 += gamma_prev2[i]
-        if step == 0:
-            dcum = mid / dt
-        elif step == 1:
-            dcum = (mid - mid1) / dt
-        else:
-            dcum = (1.5 * mid - 2.0 * mid1 + 0.5 * mid2) / dt
+        dcum = backward_difference(mid, mid1, mid2, step, dt)
         vel[0] = -(v0x + w * pz[i]) - pvx[i]
         vel[1] = -(v0z - w * px[i]) - pvz[i]
         _induced(px[i], pz[i], wx, wz, wg, n_wake, tiny2, vel)
@@ -311,12 +331,13 @@ def simulate_plate(chord: float, dt: float, n_steps: int, speed: float, directio
     n_wake = 0
     g, g1, g2 = np.zeros(npan), np.zeros(npan), np.zeros(npan)
     force, points = np.zeros((npan, 2)), np.zeros((npan, 2))
+    par = PlateParams(float(dt), float(params.air_density), float(rco), float(params.shed_fraction))
     out_gamma = np.zeros((len(t), npan))
     lift, normal, wake_total = np.zeros(len(t)), np.zeros(len(t)), np.zeros(len(t))
     shed_total = 0.0
     for k in range(len(t)):
-        n_wake, shed = plate_step(nodes, vdef, v0x[k], v0z[k], dth[k], dt, params.air_density, rco,
-                                  params.shed_fraction, wake, params.n_wake, n_wake, g, g1, g2, k, force, points)
+        n_wake, shed = plate_step((nodes, vdef), (v0x[k], v0z[k], dth[k]), par, wake, n_wake, (g, g1, g2), k,
+                                  (force, points))
         shed_total += shed
         f = force.sum(axis=0)
         fg = f[0] * ex[k] + f[1] * ez[k]

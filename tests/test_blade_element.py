@@ -5,7 +5,8 @@ import pytest
 
 from flapwing import modal
 from flapwing.rom.blade_element import DBETParameters, blade_geometry
-from flapwing.rom.flight import FlightSettings, dbet_forces, fly
+from flapwing.rom.blade_element import dbet_forces
+from flapwing.rom.flight import FlightSettings, fly
 from flapwing.rom.kinematics import Harmonic, Kinematics
 
 SPAN, CHORD = 0.05, 0.02

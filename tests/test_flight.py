@@ -65,7 +65,7 @@ def test_energy_balance_of_the_flexible_wing(flexible):
     zeta_omega = 0.05 * flexible.omega[:2]
     damping = np.mean(np.sum(2 * zeta_omega * r.dq**2, axis=1))
     from flapwing.rom.blade_element import blade_geometry
-    from flapwing.rom.flight import dbet_forces
+    from flapwing.rom.blade_element import dbet_forces
 
     geom = blade_geometry(flexible, 10, 2)
     F = dbet_forces(geom, DBETParameters(), r.omega_wing, r.q, r.dq)

@@ -16,7 +16,7 @@ from flapwing import meshes
 from flapwing import modal
 from flapwing.rom.cli import main
 from flapwing.rom.flight import fly
-from flapwing.rom.sweep import case_id, expand, flight_inputs, run_case, run_sweep
+from flapwing.rom.sweep import case_id, expand, flight_inputs, read_record, run_case, run_sweep
 
 SMALL = {"grid": {"f1_hz": [35.0, 50.0, 70.0], "mass_mg": [40.0, 80.0]}}
 
@@ -34,6 +34,12 @@ def table(path) -> dict:
             return np.array(values)
 
     return {name: column(name) for name in rows[0]}
+
+
+def rows_but_seconds(path) -> list[list[str]]:
+    """results.csv as its rows of text, without the last column (the run time of each case)."""
+    with open(path, newline="") as f:
+        return [row[:-1] for row in csv.reader(f)]
 
 
 @pytest.fixture(scope="module")
@@ -98,6 +104,7 @@ def test_sweep_table_and_trends(tmp_path):
 def test_corrupt_partial_and_missing_records_are_redone(tmp_path):
     folder = tmp_path / "s"
     first = run_sweep(SMALL, folder, workers=1, progress=False)
+    first_table = rows_but_seconds(first.results)
     records = sorted((folder / "cases").glob("*.json"))
     before = {p.name: p.read_text() for p in records}
     records[0].write_text(records[0].read_text()[:40])  # partial
@@ -109,7 +116,7 @@ def test_corrupt_partial_and_missing_records_are_redone(tmp_path):
     assert {p.name: p.stat().st_mtime_ns for p in records[3:]} == untouched  # nothing finished was redone
     for p in records[:3]:
         assert json.loads(p.read_text())["tip_te_peak_deflection_m"] == json.loads(before[p.name])["tip_te_peak_deflection_m"]
-    assert Path(first.results).read_text().count("\n") == Path(again.results).read_text().count("\n")
+    assert again.results == first.results and rows_but_seconds(again.results) == first_table  # same table
 
 
 def test_resume_after_a_kill_loses_nothing(tmp_path):
@@ -128,10 +135,16 @@ def test_resume_after_a_kill_loses_nothing(tmp_path):
     proc.wait()
     kept = {p.name: p.stat().st_mtime_ns for p in (folder / "cases").glob("*.json")}
     assert 3 <= len(kept) < 20, "the kill should land mid-sweep"
-    assert not list((folder / "cases").glob("*.tmp")) or True  # a torn temporary file is harmless
+    assert all(read_record(folder / "cases" / n, n.removesuffix(".json")) is not None for n in kept)  # none torn
+    # the kill may tear a temporary file (`<id>.<pid>.tmp`, renamed to `<id>.json` once written);
+    # leave one torn for sure, of a case not yet done: it must be harmless
+    missing = [i for i in map(case_id, expand(spec)) if f"{i}.json" not in kept]
+    (folder / "cases" / f"{missing[0]}.{proc.pid}.tmp").write_text('{"format": "flapwing-sweep", "id": "')
+    torn = [p.name.split(".")[0] for p in (folder / "cases").glob("*.tmp")]
     summary = run_sweep(spec, folder, workers=1, progress=False)
     assert summary.cases == 20 and summary.completed == 20 and summary.skipped == len(kept)
     assert {n: (folder / "cases" / n).stat().st_mtime_ns for n in kept} == kept
+    assert missing[0] in torn and all(read_record(folder / "cases" / f"{i}.json", i) is not None for i in torn)
 
 
 def test_a_diverging_case_is_recorded_and_the_rest_finish(tmp_path):
@@ -161,14 +174,14 @@ def test_dask_local_cluster_equals_local(tmp_path):
     ({"grid": {"stiffness": [1, 2]}}, r"unknown parameter names in grid: \['stiffness'\]"),
     ({"base": {"mass": 40}}, r"unknown parameter names in base: \['mass'\]"),
     ({"grid": {"f1_hz": [40, -5]}}, r"case 1 \(f1_hz=-5\): f1_hz = -5"),
-    ({"grid": {"model": ["dbet", "cfd"]}}, r"model = 'cfd', expected 'dbet' or 'uvlm'"),
+    ({"grid": {"model": ["dbet", "cfd"]}}, r"model = 'cfd', expected one of 'dbet', 'uvlm', 'vacuum'"),
     ({"gird": {"f1_hz": [40]}}, "unknown sweep spec sections"),
     ([1, 2], "must be a mapping"),
 ])
 def test_bad_sweeps_are_refused_before_any_case_runs(tmp_path, spec, match):
     with pytest.raises(ValueError, match=match):
         run_sweep(spec, tmp_path / "s", workers=1, progress=False)
-    assert not (tmp_path / "s" / "cases").exists() or not list((tmp_path / "s" / "cases").iterdir())
+    assert not (tmp_path / "s").exists()  # refused before the output folder is even made
 
 
 def test_a_folder_of_another_sweep_is_refused(tmp_path):
@@ -194,5 +207,8 @@ def test_cli_sweep_toml(tmp_path, capsys):
 
 
 def test_case_ids_are_stable():
+    """The id of a case is a function of its complete inputs only (defaults filled in, any key order),
+    and does not change between versions: a sweep folder written before resumes after."""
     a, b = expand({"cases": [{"f1_hz": 40.0}, {"f1_hz": 40.0, "mass_mg": None}]})
-    assert case_id(a) == case_id(b) and len(case_id(a)) == 16
+    assert case_id(a) == case_id(b) == case_id(dict(reversed(list(a.items())))) == "8554dee60ed2c2da"
+    assert case_id({**a, "f1_hz": 40.1}) != case_id(a)

@@ -1,0 +1,260 @@
+"""One run configuration for every flight: the Python API, ``flapwing fly``/``run`` and sweeps.
+
+:class:`FlightConfig` holds every option of a flight (kinematics, aerodynamic model and its
+coefficients, retained modes, damping, time integration) as keyword-only fields with the paper's
+defaults (Table I kinematics, Table II models, taken from the one place each is written:
+:data:`rom.kinematics.TABLE_I`, the model parameter dataclasses, :class:`FlightSettings`). Each
+field's metadata says what it is (help text, unit, the kind of value it takes), and that one
+description drives three things:
+
+* validation, once, in ``__post_init__`` (one message naming the field, its value and what was
+  expected);
+* the command line: :func:`add_cli_options` makes ``--NAME`` options from the fields (the name
+  with ``_`` as ``-`` and without a unit suffix ``_deg``/``_hz``: ``roll_amplitude_deg`` is
+  ``--roll-amplitude`` in degrees), :func:`config_from_cli` reads them back;
+* sweeps: every field is a sweep parameter of the same name (:mod:`rom.sweep.cases`).
+
+So a new option is one new field here (and its use in :meth:`FlightConfig.aero_parameters` or
+:meth:`FlightConfig.kinematics_signals`). Angles are in degrees (``_deg``), everything else SI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .blade_element import REFERENCES, THETA_MODES, DBETParameters
+from .integrator import FlightSettings
+from .kinematics import TABLE_I, Kinematics, kinematics_from_dict
+from .models import MODELS
+from .structure import PAPER_DAMPING, PAPER_RETAINED_MODES
+from .uvlm2d import UVLMParameters
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A kind of option value: ``check(value) -> bool`` (Python values), ``parse(text)`` (command
+    line), ``what``: the expectation in error messages."""
+
+    what: str
+    check: Callable[[object], bool]
+    parse: Callable[[str], object]
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _integer(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
+def _parse_float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _parse_int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+
+
+KINDS = {
+    "finite": Kind("a finite number", _number, _parse_float),
+    "positive": Kind("a positive finite number", lambda v: _number(v) and v > 0, _parse_float),
+    "non_negative": Kind("a number >= 0", lambda v: _number(v) and v >= 0, _parse_float),
+    "positive_int": Kind("a positive integer", lambda v: _integer(v) and v >= 1, _parse_int),
+    "optional_positive_int": Kind("a positive integer (or null: the model's default)",
+                                  lambda v: v is None or (_integer(v) and v >= 1), _parse_int),
+    "optional_file": Kind("a file name (or null)", lambda v: v is None or (isinstance(v, str) and v != ""), str),
+}
+
+
+def _option(default, kind: str, help: str, group: str, choices: Callable[[], list] | None = None):
+    return field(default=default, metadata={"kind": kind, "help": help, "group": group, "choices": choices})
+
+
+def _model_names() -> list[str]:
+    return sorted(MODELS)
+
+
+_K, _A, _S = "kinematics (paper Table I defaults; angles in degrees)", "aerodynamics (paper Table II defaults)", \
+    "structure and time integration"
+
+
+def _angle(name: str, what: str):
+    return _option(TABLE_I[name], "finite", f"{what} [deg] (default {TABLE_I[name]:g})", _K)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FlightConfig:
+    """Every option of a flight (module docstring). Angles [deg], frequency [Hz], the rest SI."""
+
+    model: str = _option("dbet", "choice", "aerodynamic model (default dbet)", _A, _model_names)
+    frequency_hz: float = _option(TABLE_I["frequency_hz"], "positive",
+                                  f"flapping frequency f [Hz] (default {TABLE_I['frequency_hz']:g})", _K)
+    roll_amplitude_deg: float = _angle("roll_amplitude_deg", "roll amplitude")
+    roll_phase_deg: float = _angle("roll_phase_deg", "roll phase")
+    roll_offset_deg: float = _angle("roll_offset_deg", "roll offset")
+    pitch_amplitude_deg: float = _angle("pitch_amplitude_deg", "pitch amplitude")
+    pitch_phase_deg: float = _angle("pitch_phase_deg", "pitch phase")
+    pitch_offset_deg: float = _angle("pitch_offset_deg", "pitch offset")
+    yaw_amplitude_deg: float = _angle("yaw_amplitude_deg", "yaw amplitude")
+    yaw_phase_deg: float = _angle("yaw_phase_deg", "yaw phase")
+    yaw_offset_deg: float = _angle("yaw_offset_deg", "yaw offset")
+    kinematics: str | None = _option(None, "optional_file", "JSON file with Fourier series or sampled angles "
+                                     "(README); overrides the harmonic angles above", _K)
+    air_density: float = _option(DBETParameters.air_density, "non_negative",
+                                 f"air density [kg/m^3] (default {DBETParameters.air_density:g})", _A)
+    blades: int | None = _option(None, "optional_positive_int", f"blades across the span (default: "
+                                 f"{DBETParameters.n_blades} DBET, {UVLMParameters.n_blades} UVLM)", _A)
+    cp: float = _option(DBETParameters.pressure_coefficient, "non_negative",
+                        f"DBET pressure coefficient C_P (default {DBETParameters.pressure_coefficient:g})", _A)
+    cd0: float = _option(DBETParameters.drag_coefficient, "non_negative",
+                         f"DBET drag offset coefficient C_D0 (default {DBETParameters.drag_coefficient:g})", _A)
+    theta: str = _option(DBETParameters.theta, "choice", "DBET local deformation angle: slope at 3/4 chord "
+                         "(default) or chord line", _A, lambda: sorted(THETA_MODES))
+    angle_reference: str = _option(DBETParameters.angle_reference, "choice", "DBET angle of attack from the "
+                                   "deformed chord (default) or the x axis (Eq. 19 literally)", _A,
+                                   lambda: sorted(REFERENCES))
+    panels: int = _option(UVLMParameters.n_panels, "positive_int",
+                          f"UVLM panels per blade (default {UVLMParameters.n_panels})", _A)
+    wake_vortices: int = _option(UVLMParameters.n_wake, "positive_int",
+                                 f"UVLM wake vortices kept per blade, newest first (default {UVLMParameters.n_wake})",
+                                 _A)
+    cutoff: float = _option(UVLMParameters.cutoff, "positive", "UVLM vortex cut-off radius as a fraction of the "
+                            f"local chord (default {UVLMParameters.cutoff:g})", _A)
+    retain: int = _option(PAPER_RETAINED_MODES, "positive_int",
+                          f"modes retained in the flight (default {PAPER_RETAINED_MODES}, as the paper)", _S)
+    damping: float = _option(PAPER_DAMPING, "non_negative", f"modal damping ratio (default {PAPER_DAMPING:g})", _S)
+    steps_per_wingbeat: int | None = _option(None, "optional_positive_int", "output steps per wingbeat (default: "
+                                             "Table II, 100 for DBET, 200 for UVLM)", _S)
+    wingbeats: int | None = _option(None, "optional_positive_int",
+                                    "run exactly this many wingbeats (default: to --tolerance)", _S)
+    tolerance: float = _option(FlightSettings.tolerance, "positive", "steady state: relative change of q between "
+                               f"wingbeats (default {FlightSettings.tolerance:g})", _S)
+    max_wingbeats: int = _option(FlightSettings.max_wingbeats, "positive_int",
+                                 f"give up after this many wingbeats (default {FlightSettings.max_wingbeats})", _S)
+
+    def __post_init__(self) -> None:
+        bad = problems(self.__dict__)
+        if bad:
+            name, value, what = bad[0]
+            raise ValueError(f"{name} = {value!r}, expected {what}")
+
+    # -- what the solvers take
+    def kinematics_signals(self) -> Kinematics:
+        """The prescribed roll, pitch and yaw (:class:`rom.kinematics.Kinematics`), radians inside."""
+        if self.kinematics is not None:
+            try:
+                spec = json.loads(Path(self.kinematics).read_text())
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise ValueError(f"cannot read kinematics file {self.kinematics!r}: {exc}") from None
+            return kinematics_from_dict(spec)
+        d = np.deg2rad
+        return Kinematics.harmonic(
+            self.frequency_hz, d(self.roll_amplitude_deg), d(self.pitch_amplitude_deg), d(self.yaw_amplitude_deg),
+            d(self.roll_phase_deg), d(self.pitch_phase_deg), d(self.yaw_phase_deg),
+            d(self.roll_offset_deg), d(self.pitch_offset_deg), d(self.yaw_offset_deg))
+
+    def aero_parameters(self):
+        """The chosen model's parameters (e.g. :class:`DBETParameters`), from this configuration."""
+        return MODELS[self.model].from_config(self)
+
+    def settings(self) -> FlightSettings:
+        return FlightSettings(self.steps_per_wingbeat, self.wingbeats, self.tolerance, min(3, self.max_wingbeats),
+                              self.max_wingbeats)
+
+    def inputs(self) -> tuple:
+        """(kinematics, aerodynamic parameters, settings), every check done: call it before anything long."""
+        return self.kinematics_signals(), self.aero_parameters(), self.settings()
+
+    def fly(self, model, inputs: tuple | None = None):
+        """Fly a modal model with this configuration (:func:`rom.flight.fly`)."""
+        from .flight import fly
+
+        if self.retain > model.n_modes:
+            raise ValueError(f"retain = {self.retain} exceeds the {model.n_modes} modes in the modal model")
+        kinematics, aero, settings = inputs if inputs is not None else self.inputs()
+        return fly(model, kinematics, aero, n_modes=self.retain, damping=self.damping, settings=settings)
+
+
+OPTIONS = {f.name: f for f in fields(FlightConfig)}
+
+
+def expected(name: str) -> str:
+    """What option ``name`` takes, in words."""
+    meta = OPTIONS[name].metadata
+    if meta["kind"] == "choice":
+        return "one of " + ", ".join(repr(c) for c in meta["choices"]())
+    return KINDS[meta["kind"]].what
+
+
+def check(name: str, value) -> bool:
+    meta = OPTIONS[name].metadata
+    if meta["kind"] == "choice":
+        return isinstance(value, str) and value in meta["choices"]()
+    return KINDS[meta["kind"]].check(value)
+
+
+def problems(values: dict) -> list[tuple[str, object, str]]:
+    """(name, value, expected) for every value of ``values`` (option name -> value) out of range."""
+    return [(n, v, expected(n)) for n, v in values.items() if n in OPTIONS and not check(n, v)]
+
+
+def cli_flag(name: str) -> str:
+    """``--roll-amplitude`` for ``roll_amplitude_deg``: no unit suffix, dashes."""
+    for suffix in ("_deg", "_hz"):
+        if name.endswith(suffix):
+            name = name[: -len(suffix)]
+    return "--" + name.replace("_", "-")
+
+
+def _cli_type(name: str):
+    kind = OPTIONS[name].metadata["kind"]
+
+    def parse(text: str):
+        value = KINDS[kind].parse(text)
+        if not check(name, value):
+            raise argparse.ArgumentTypeError(f"expected {expected(name)}, got {text!r}")
+        return value
+    parse.__name__ = kind  # argparse names the type in its own messages
+    return parse
+
+
+def add_cli_options(parser: argparse.ArgumentParser, skip: tuple[str, ...] = ()) -> None:
+    """Add one ``--NAME`` option per :class:`FlightConfig` field (grouped as in the dataclass)."""
+    groups: dict[str, argparse._ArgumentGroup] = {}
+    for f in fields(FlightConfig):
+        if f.name in skip:
+            continue
+        meta = f.metadata
+        g = groups.setdefault(meta["group"], parser.add_argument_group(meta["group"]))
+        kw = {"default": f.default, "help": meta["help"], "dest": f.name}
+        if meta["kind"] == "choice":
+            kw["choices"] = meta["choices"]()
+        else:
+            kw["type"] = _cli_type(f.name)
+        if f.name.endswith("_deg"):
+            kw["metavar"] = "DEG"
+        elif f.name.endswith("_hz"):
+            kw["metavar"] = "HZ"
+        elif meta["kind"] == "optional_file":
+            kw["metavar"] = "FILE"
+        g.add_argument(cli_flag(f.name), **kw)
+
+
+def config_from_cli(args: argparse.Namespace, **overrides) -> FlightConfig:
+    """The :class:`FlightConfig` of parsed command-line options (see :func:`add_cli_options`)."""
+    values = {name: getattr(args, name) for name in OPTIONS if hasattr(args, name)}
+    return FlightConfig(**{**values, **overrides})

@@ -1,0 +1,264 @@
+"""The coupled integrator: one compiled wingbeat loop for every aerodynamic model.
+
+The modal state (q, q̇) of Eq. 9 is advanced by the classical fourth-order Runge-Kutta method with a
+fixed step: ``steps_per_wingbeat`` output steps per wingbeat, each split into ``n_sub`` sub-steps
+so that ω_max h <= 0.3 (accuracy of the fastest retained mode; RK4's stability limit is 2.8). At
+every stage the acceleration solves
+
+    (I + M_a) q̈ = [Eq. 9 terms] + G + Q_stage,
+
+where the aerodynamic model (:mod:`rom.aero`) supplies G once per output step (``step_load``: a
+lattice advanced once per step, with its implicit added mass folded in), Q_stage at every stage
+(``stage_load``: DBET, a monolithic explicit scheme) and the constant modal added mass M_a.
+
+Wingbeats run from rest (q = q̇ = 0 at t = 0) until the largest change of q between two
+consecutive wingbeats, relative to max |q|, falls below ``tolerance`` (after at least
+``min_wingbeats``), or for exactly ``wingbeats`` when that is given; the run stops at the first
+non-finite or runaway state. The loop records the last wingbeat's q, q̇, the generalised force the
+structure felt, Q = G + Q_stage - M_a q̈, and the model's force and moment about O, sampled at
+the output steps t_i = t_0 + i T / n, i = 0..n-1 (a period without its end).
+
+Kernel arguments are grouped in named tuples (:data:`Structure`, :data:`Control`,
+:data:`History`, and the model's own ``kernel`` and ``state``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numba.extending import register_jitable
+
+from .aero import Prepared, stage_load, step_load
+from .kinematics import Kinematics
+from .structure import ModalStructure, eq9_acceleration
+
+MAX_STAGE_PHASE = 0.3  #: ω_max h per RK4 sub-step
+
+#: The retained modes: omega, zeta (n,) [rad/s, -]; a, b (n, 3); added_mass M_a and
+#: inverse_mass (I + M_a)⁻¹ (n, n); q_limit (n,) |q_k| beyond which the wing deflects more than its size.
+Structure = namedtuple("Structure", ["omega", "zeta", "a", "b", "added_mass", "inverse_mass", "q_limit"])
+#: Time stepping: n_steps output steps per wingbeat of n_sub RK4 sub-steps h [s]; omega, domega
+#: (2 n_sub n_steps, 3) Ω and dΩ/dt at t = k h / 2 over one period; wingbeat limits and tolerance.
+Control = namedtuple("Control", ["n_steps", "n_sub", "h", "omega", "domega", "min_wingbeats", "max_wingbeats",
+                                 "tolerance"])
+#: Outputs (last wingbeat): q, dq, Q (n_steps, n); loads (n_steps, 6) force and moment about O;
+#: changes (max_wingbeats,) relative change of q per wingbeat.
+History = namedtuple("History", ["q", "dq", "Q", "loads", "changes"])
+
+
+@dataclass(frozen=True)
+class FlightSettings:
+    """Time integration. ``wingbeats`` fixes the count; otherwise run to ``tolerance``."""
+
+    steps_per_wingbeat: int | None = None  #: None: the model's Table II value
+    wingbeats: int | None = None
+    tolerance: float = 1e-6
+    min_wingbeats: int = 3
+    max_wingbeats: int = 200
+
+    def __post_init__(self) -> None:
+        for name in ("steps_per_wingbeat", "wingbeats", "min_wingbeats", "max_wingbeats"):
+            v = getattr(self, name)
+            if v is None and name in ("steps_per_wingbeat", "wingbeats"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer, float)) or int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if isinstance(self.tolerance, bool) or not (np.isfinite(self.tolerance) and self.tolerance > 0):
+            raise ValueError(f"tolerance must be positive, got {self.tolerance!r}")
+        if self.min_wingbeats > self.max_wingbeats:
+            raise ValueError("min_wingbeats must not exceed max_wingbeats")
+
+
+@dataclass(frozen=True, eq=False)
+class FlightSetup:
+    """What every model's time loop shares: retained modes, steps, kinematics samples."""
+
+    structure: ModalStructure
+    kinematics: Kinematics
+    period: float
+    n_steps: int
+    dt: float
+    n_sub: int
+    h: float
+    kin_half: object  # KinematicState at t = k h / 2, k = 0 .. 2 n_sub n_steps - 1 (one period)
+    q_limit: np.ndarray  # (n_modes,) |q| beyond which the deflection exceeds the wing's size
+    min_wb: int
+    max_wb: int
+    tol: float
+
+
+def flight_setup(model, kinematics: Kinematics, n_modes, damping, settings: FlightSettings,
+                 default_steps: int) -> FlightSetup:
+    """Validate the inputs of a flight and sample what its loop needs."""
+    if not isinstance(kinematics, Kinematics):
+        raise TypeError(f"kinematics must be a rom.kinematics.Kinematics, got {type(kinematics).__name__}")
+    if not isinstance(settings, FlightSettings):
+        raise TypeError(f"settings must be FlightSettings, got {type(settings).__name__}")
+    structure = ModalStructure.from_model(model, n_modes, damping)
+    nm = structure.n_modes
+    period = kinematics.period
+    n_steps = int(settings.steps_per_wingbeat or default_steps)
+    dt = period / n_steps
+    n_sub = max(1, math.ceil(structure.omega.max() * dt / MAX_STAGE_PHASE))
+    h = dt / n_sub
+    kin = kinematics.evaluate(np.arange(2 * n_sub * n_steps) * (h / 2))
+    extent = float(np.ptp(model.mesh.points, axis=0).max())
+    q_limit = extent / np.abs(model.nodal_shapes[:, :nm]).max(axis=0)
+    if settings.wingbeats is not None:
+        min_wb = max_wb = int(settings.wingbeats)
+        tol = -1.0
+    else:
+        min_wb, max_wb, tol = int(settings.min_wingbeats), int(settings.max_wingbeats), float(settings.tolerance)
+    return FlightSetup(structure, kinematics, period, n_steps, dt, n_sub, h, kin, q_limit, min_wb, max_wb, tol)
+
+
+@register_jitable
+def _acceleration(s, omega, domega, aero, q, dq, work, out):
+    """q̈ = (I + M_a)⁻¹ (Eq. 9 terms + G + stage load) at one stage into ``out``; the load
+    G + stage load is left in work[1]. aero = (kernel, state); work = (G, load, scratch)."""
+    G, load, tmp = work
+    for m in range(q.size):
+        load[m] = G[m]
+    stage_load(aero[0], aero[1], q, dq, omega, load)
+    eq9_acceleration(s, omega, domega, q, dq, tmp)
+    for m in range(q.size):
+        tmp[m] += load[m]
+    for m in range(q.size):
+        acc = 0.0
+        for j in range(q.size):
+            acc += s.inverse_mass[m, j] * tmp[j]
+        out[m] = acc
+
+
+@njit(cache=True)
+def state_status(q, dq, q_limit):
+    """(status, mode): 0 fine, 1 non-finite, 2 deflection beyond the wing's size (|q_m| > q_limit_m)."""
+    for m in range(q.size):
+        if not (np.isfinite(q[m]) and np.isfinite(dq[m])):
+            return 1, m
+        if abs(q[m]) > q_limit[m]:
+            return 2, m
+    return 0, 0
+
+
+@njit(cache=True)
+def wingbeat_change(hist_q, prev):
+    """max |q - q(previous wingbeat)| / max |q| over a wingbeat; stores hist_q into prev."""
+    diff = 0.0
+    size = 0.0
+    for i in range(hist_q.shape[0]):
+        for m in range(hist_q.shape[1]):
+            diff = max(diff, abs(hist_q[i, m] - prev[i, m]))
+            size = max(size, abs(hist_q[i, m]))
+            prev[i, m] = hist_q[i, m]
+    return diff / size if size > 0 else 0.0
+
+
+def _integrate(s, c, kernel, state, hist):
+    """The coupled loop over wingbeats (module docstring). s: Structure, c: Control, kernel and
+    state: the aerodynamic model's, hist: History (written). Returns (wingbeats run, status, step,
+    mode): status 0 converged or count reached, 1 non-finite, 2 runaway deflection, 3 tolerance not
+    reached."""
+    nm = s.omega.size
+    n_k = 2 * c.n_sub * c.n_steps
+    h = c.h
+    q = np.zeros(nm)
+    dq = np.zeros(nm)
+    work = (np.zeros(nm), np.zeros(nm), np.zeros(nm))
+    G, load = work[0], work[1]
+    aero = (kernel, state)
+    k1v, k2v, k3v, k4v = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
+    tq, tv, k2q, k3q, k4q = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
+    loads = np.zeros(6)
+    prev = np.zeros((c.n_steps, nm))
+    step = 0
+    for wb in range(c.max_wingbeats):
+        for i in range(c.n_steps):
+            k0 = 2 * c.n_sub * i
+            for m in range(nm):
+                G[m] = 0.0
+            step_load(kernel, state, q, dq, c.omega[k0], step, G, loads)
+            step += 1
+            for m in range(nm):
+                hist.q[i, m] = q[m]
+                hist.dq[i, m] = dq[m]
+            for k in range(6):
+                hist.loads[i, k] = loads[k]
+            for m in range(nm):
+                if not np.isfinite(G[m]):
+                    return wb, 1, i, m
+            for sub in range(c.n_sub):
+                ka = (k0 + 2 * sub) % n_k
+                kb = (ka + 1) % n_k
+                kc = (ka + 2) % n_k
+                _acceleration(s, c.omega[ka], c.domega[ka], aero, q, dq, work, k1v)
+                if sub == 0:  # the generalised force the structure feels at t_i
+                    for m in range(nm):
+                        hist.Q[i, m] = load[m]
+                        for j in range(nm):
+                            hist.Q[i, m] -= s.added_mass[m, j] * k1v[j]
+                for m in range(nm):
+                    tq[m] = q[m] + 0.5 * h * dq[m]
+                    tv[m] = dq[m] + 0.5 * h * k1v[m]
+                    k2q[m] = tv[m]
+                _acceleration(s, c.omega[kb], c.domega[kb], aero, tq, tv, work, k2v)
+                for m in range(nm):
+                    tq[m] = q[m] + 0.5 * h * k2q[m]
+                    tv[m] = dq[m] + 0.5 * h * k2v[m]
+                    k3q[m] = tv[m]
+                _acceleration(s, c.omega[kb], c.domega[kb], aero, tq, tv, work, k3v)
+                for m in range(nm):
+                    tq[m] = q[m] + h * k3q[m]
+                    tv[m] = dq[m] + h * k3v[m]
+                    k4q[m] = tv[m]
+                _acceleration(s, c.omega[kc], c.domega[kc], aero, tq, tv, work, k4v)
+                for m in range(nm):
+                    q[m] += h / 6.0 * (dq[m] + 2.0 * k2q[m] + 2.0 * k3q[m] + k4q[m])
+                    dq[m] += h / 6.0 * (k1v[m] + 2.0 * k2v[m] + 2.0 * k3v[m] + k4v[m])
+            status, m = state_status(q, dq, s.q_limit)
+            if status:
+                return wb, status, i, m
+        hist.changes[wb] = wingbeat_change(hist.q, prev)
+        if wb + 1 >= c.min_wingbeats and hist.changes[wb] < c.tolerance:
+            return wb + 1, 0, 0, 0
+    return c.max_wingbeats, 3, 0, 0
+
+
+#: The loop, compiled once per aerodynamic model: cached on disk for the package's own models,
+#: compiled in each process for others (rom.aero.AeroModel.cacheable).
+integrate = njit(cache=True)(_integrate)
+integrate_uncached = njit(_integrate)
+
+
+@dataclass(frozen=True, eq=False)
+class LoopResult:
+    """What :func:`run_loop` returns: the History arrays and (wingbeats run, status, step, mode)."""
+
+    history: tuple
+    run: int
+    status: int
+    step: int
+    mode: int
+    seconds: float
+
+
+def run_loop(setup: FlightSetup, prepared: Prepared, cache: bool = True) -> LoopResult:
+    """Run the compiled loop for a prepared aerodynamic model (``cache``: the disk-cached variant)."""
+    st, nm, n_steps = setup.structure, setup.structure.n_modes, setup.n_steps
+    ma = np.ascontiguousarray(prepared.added_mass, dtype=float)
+    if ma.shape != (nm, nm) or not np.all(np.isfinite(ma)):
+        raise ValueError(f"the model's added mass must be a finite ({nm}, {nm}) matrix, got shape {ma.shape}")
+    s = Structure(st.omega, st.damping, st.a, st.b, ma, np.linalg.inv(np.eye(nm) + ma), setup.q_limit)
+    c = Control(n_steps, setup.n_sub, setup.h, setup.kin_half.angular_velocity, setup.kin_half.angular_acceleration,
+                setup.min_wb, setup.max_wb, setup.tol)
+    hist = History(np.zeros((n_steps, nm)), np.zeros((n_steps, nm)), np.zeros((n_steps, nm)),
+                   np.zeros((n_steps, 6)), np.zeros(setup.max_wb))
+    t0 = time.perf_counter()
+    loop = integrate if cache else integrate_uncached
+    run, status, step, mode = loop(s, c, prepared.kernel, prepared.state, hist)
+    return LoopResult(hist, int(run), int(status), int(step), int(mode), time.perf_counter() - t0)

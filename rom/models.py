@@ -1,0 +1,12 @@
+"""The registry of aerodynamic models: one line per model (see :mod:`rom.aero` for the interface)."""
+
+from __future__ import annotations
+
+from . import blade_element, uvlm, vacuum
+from .aero import MODELS, model_for, register
+
+register(blade_element.MODEL)
+register(uvlm.MODEL)
+register(vacuum.MODEL)
+
+__all__ = ["MODELS", "model_for", "register"]

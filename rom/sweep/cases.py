@@ -1,0 +1,173 @@
+"""The case schema of a sweep: parameter names, defaults and checks, spec expansion, case ids,
+and what a case's parameters mean to the solvers (its wing's modal model, its flight inputs)."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+from pathlib import Path
+
+from flapwing import meshes
+from flapwing.modal.material import PAPER_WING
+
+from ..config import OPTIONS, FlightConfig, problems
+
+
+def _positive(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+
+
+def _finite(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+#: The wing of a case: name -> (default, check, what is expected). SI, mass in mg; the paper's
+#: flexible wing (Table I) by default.
+WING: dict[str, tuple] = {
+    "mesh": (meshes.DEFAULT, lambda v: isinstance(v, str) and v != "", "a shipped planform name or a mesh path"),
+    "modulus": (PAPER_WING["modulus"], _positive, "a positive modulus [Pa]"),
+    "density": (PAPER_WING["density"], _positive, "a positive density [kg/m^3]"),
+    "thickness": (PAPER_WING["thickness"], _positive, "a positive thickness [m]"),
+    "poisson": (PAPER_WING["poisson"], lambda v: _finite(v) and -1 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
+    "f1_hz": (None, lambda v: v is None or _positive(v), "a positive first natural frequency [Hz] (or null)"),
+    "mass_mg": (None, lambda v: v is None or _positive(v), "a positive wing mass [mg] (or null)"),
+}
+#: Every parameter of a case and its default: the wing, then every field of the run configuration
+#: (:class:`rom.config.FlightConfig`, same names, same checks), model first.
+PARAMETERS: dict[str, object] = {"model": OPTIONS["model"].default, **{k: v[0] for k, v in WING.items()},
+                                 **{k: f.default for k, f in OPTIONS.items() if k != "model"}}
+STRUCTURAL = ("mesh", "modulus", "density", "thickness", "poisson")
+OUTPUTS = ("tip_te_peak_deflection_m", "root_te_peak_deflection_m", "mean_lift_n", "mean_power_w",
+           "wingbeats_run", "converged", "f1_hz_model", "mass_kg_model")
+
+
+def paper_study() -> dict:
+    """The paper's Fig. 12 study: f1 = 30 ... 100 Hz in 0.1 Hz steps x masses 40, 60, 80 mg."""
+    return {"grid": {"f1_hz": {"start": 30.0, "stop": 100.0, "step": 0.1}, "mass_mg": [40.0, 60.0, 80.0]}}
+
+
+def _values(name: str, spec) -> list:
+    if isinstance(spec, dict):
+        if set(spec) != {"start", "stop", "step"}:
+            raise ValueError(f"grid entry {name!r}: a range needs exactly 'start', 'stop', 'step', got {sorted(spec)}")
+        start, stop, step = (spec[k] for k in ("start", "stop", "step"))
+        if not all(_finite(v) for v in (start, stop, step)) or step <= 0 or stop < start:
+            raise ValueError(f"grid entry {name!r}: need finite start <= stop and step > 0, got {spec}")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        return [round(start + i * step, 12) for i in range(n)]
+    if isinstance(spec, (list, tuple)):
+        if not spec:
+            raise ValueError(f"grid entry {name!r} is an empty list")
+        return list(spec)
+    raise ValueError(f"grid entry {name!r} must be a list of values or a {{start, stop, step}} range, got {spec!r}")
+
+
+def expand(spec: dict) -> list[dict]:
+    """All cases of a sweep spec, each a complete parameter dict; checks names and ranges first."""
+    if not isinstance(spec, dict):
+        raise ValueError(f"a sweep spec must be a mapping with 'base', 'grid' and/or 'cases', got {type(spec).__name__}")
+    unknown_keys = set(spec) - {"base", "grid", "cases", "name"}
+    if unknown_keys:
+        raise ValueError(f"unknown sweep spec sections {sorted(unknown_keys)}; expected 'base', 'grid', 'cases'")
+    base, grid, extra = spec.get("base", {}) or {}, spec.get("grid", {}) or {}, spec.get("cases", []) or []
+    if not isinstance(base, dict) or not isinstance(grid, dict) or not isinstance(extra, list):
+        raise ValueError("'base' and 'grid' must be mappings and 'cases' a list of mappings")
+    for where, names in (("base", base), ("grid", grid), *((f"cases[{i}]", c) for i, c in enumerate(extra))):
+        if not isinstance(names, dict):
+            raise ValueError(f"{where} must be a mapping of parameter names to values")
+        unknown = sorted(set(names) - set(PARAMETERS))
+        if unknown:
+            raise ValueError(f"unknown parameter names in {where}: {unknown}; known: {sorted(PARAMETERS)}")
+    defaults = dict(PARAMETERS)
+    cases = []
+    if grid:
+        names = list(grid)
+        for combo in itertools.product(*(_values(n, grid[n]) for n in names)):
+            cases.append({**defaults, **base, **dict(zip(names, combo))})
+    cases += [{**defaults, **base, **c} for c in extra]
+    if not cases:
+        raise ValueError("the sweep has no cases: give a non-empty 'grid' or 'cases'")
+    bad = []
+    for i, case in enumerate(cases):
+        wrong = [(n, v, WING[n][2]) for n, v in case.items() if n in WING and not WING[n][1](v)] + problems(case)
+        bad += [f"case {i} ({_short(case)}): {name} = {value!r}, expected {what}" for name, value, what in wrong]
+        if not wrong:
+            try:
+                flight_config(case).inputs()
+            except (ValueError, TypeError) as exc:
+                bad.append(f"case {i} ({_short(case)}): {exc}")
+    if bad:
+        more = f" (and {len(bad) - 5} more)" if len(bad) > 5 else ""
+        raise ValueError("values out of range:\n  " + "\n  ".join(bad[:5]) + more)
+    return cases
+
+
+def _short(case: dict) -> str:
+    defaults = PARAMETERS
+    return ", ".join(f"{k}={v}" for k, v in case.items() if v != defaults[k]) or "defaults"
+
+
+#: Parameters added after version 0.1.0 (with the run configuration): left out of a case's id while
+#: they hold their defaults, so that the ids, and the sweep folders, of 0.1.0 stay valid.
+ADDED_AFTER_0_1 = ("roll_offset_deg", "pitch_offset_deg", "yaw_offset_deg", "kinematics", "theta", "angle_reference",
+                   "wingbeats", "max_wingbeats")
+
+
+def case_id(case: dict) -> str:
+    """A stable identifier of a case's complete inputs."""
+    key = {k: v for k, v in case.items() if not (k in ADDED_AFTER_0_1 and v == PARAMETERS[k])}
+    return hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _structural_key(case: dict) -> str:
+    return hashlib.sha1(json.dumps({k: case[k] for k in STRUCTURAL}, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def load_spec(path: str | os.PathLike) -> dict:
+    """Read a sweep spec from TOML (``.toml``) or JSON."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from None
+    try:
+        if path.suffix.lower() == ".toml":
+            import tomllib
+
+            return tomllib.loads(text)
+        return json.loads(text)
+    except ValueError as exc:
+        raise ValueError(f"malformed sweep spec {str(path)!r}: {exc}") from None
+
+
+# ------------------------------------------------------------------------------ a case's solver inputs
+
+def modal_model_for(case: dict, n_modes: int):
+    """The finite-element modal model of a case's wing (before scaling)."""
+    from flapwing import modal
+
+    mesh_path = case["mesh"]
+    if mesh_path in meshes.PLANFORMS:
+        mesh_path = str(meshes.path(mesh_path))
+    material = modal.PlateMaterial(case["modulus"], case["density"], case["thickness"], case["poisson"])
+    return modal.plate_modes(modal.read_mesh(mesh_path), material, n_modes)
+
+
+def flight_config(case: dict) -> FlightConfig:
+    """The run configuration of a case (its flight fields)."""
+    return FlightConfig(**{k: case[k] for k in OPTIONS})
+
+
+def flight_inputs(case: dict):
+    """(kinematics, aerodynamic parameters, settings) of a case."""
+    return flight_config(case).inputs()
+
+
+def scaled_model(base, case: dict):
+    """Apply the case's f1_hz and mass_mg to its wing's modal model (exact scaling law)."""
+    sf = case["f1_hz"] / base.frequencies_hz[0] if case["f1_hz"] is not None else 1.0
+    sm = case["mass_mg"] * 1e-6 / base.mass if case["mass_mg"] is not None else 1.0
+    return base.scaled(sf, sm)

@@ -1,0 +1,31 @@
+"""Regression pins: every flight of ``scripts/pin_flights.py`` equals its stored histories to 1e-8.
+
+The pins (``tests/data/flight_pins.npz``) were written by the code before the one-integrator
+restructuring (DBET, the strip UVLM and vacuum of the paper's three wings, a DBET variant and two
+small UVLM runs, one with plain explicit staggering). Regenerate them only for a deliberate
+change of results: ``python scripts/pin_flights.py``.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import pin_flights  # noqa: E402
+
+REF = np.load(Path(__file__).parent / "data" / "flight_pins.npz")
+MODELS: dict = {}
+
+
+@pytest.mark.parametrize("name", list(pin_flights.cases()))
+def test_flight_equals_its_pin(name):
+    r = pin_flights.flight(name, MODELS)
+    assert r.wingbeats_run == int(REF[f"{name}/wingbeats_run"])
+    for field in pin_flights.FIELDS:
+        ref = REF[f"{name}/{field}"]
+        got = getattr(r, field)
+        assert got.shape == ref.shape, field
+        scale = np.abs(ref).max()
+        assert np.abs(got - ref).max() <= 1e-8 * scale, f"{field}: {np.abs(got - ref).max() / scale:.2e} relative"
