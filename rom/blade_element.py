@@ -128,96 +128,107 @@ def blade_geometry(model, n_blades: int, n_modes: int) -> BladeGeometry:
                          dphi[1].copy(), phi[2].copy(), phi[3].copy())
 
 
-#: The compiled DBET's constant inputs. Geometry (n_b,) and mode shapes (n_b, n_modes) as in
-#: BladeGeometry (x_qc, x_tqc the quarter- and three-quarter-chord x [m]); rho [kg m^-3], cp, cd0 [-];
-#: theta_mode and reference the integer codes of THETA_MODES and REFERENCES.
-DBETKernel = namedtuple("DBETKernel", ["y", "x_qc", "x_tqc", "chord", "width", "phi_qc", "phi_tqc", "dphi_dx_tqc",
-                                       "phi_le", "phi_te", "rho", "cp", "cd0", "theta_mode", "reference"])
+#: Columns of DBETKernel.strips (n_b, 5): mid-line y, quarter- and three-quarter-chord x, chord,
+#: width [m]; and rows of DBETKernel.shapes (5, n_b, n_modes): φ at the quarter chord, φ and ∂φ/∂x at
+#: the three-quarter chord, φ at the leading and trailing edge (BladeGeometry).
+Y, X_QC, X_TQC, CHORD, WIDTH = range(5)
+PHI_QC, PHI_TQC, DPHI_DX_TQC, PHI_LE, PHI_TE = range(5)
+#: The compiled DBET's constant inputs: strips, shapes (above); rho [kg m^-3], cp, cd0 [-]; theta_mode
+#: and reference the integer codes of THETA_MODES and REFERENCES. Two arrays with named axes rather
+#: than ten: compiled code pays a reference count for every array it takes out of a tuple, and the
+#: blade forces are evaluated at every Runge-Kutta stage.
+DBETKernel = namedtuple("DBETKernel", ["strips", "shapes", "rho", "cp", "cd0", "theta_mode", "reference"])
 #: Scratch: forces, points (n_b, 3) the blade forces [N] and their quarter-chord points [m].
 DBETState = namedtuple("DBETState", ["forces", "points"])
 
 
 def dbet_kernel(geom: BladeGeometry, params: DBETParameters) -> DBETKernel:
-    return DBETKernel(geom.y, geom.x_qc, geom.x_tqc, geom.chord, geom.width, geom.phi_qc, geom.phi_tqc,
-                      geom.dphi_dx_tqc, geom.phi_le, geom.phi_te, float(params.air_density),
+    strips = np.column_stack([geom.y, geom.x_qc, geom.x_tqc, geom.chord, geom.width])
+    shapes = np.stack([geom.phi_qc, geom.phi_tqc, geom.dphi_dx_tqc, geom.phi_le, geom.phi_te])
+    return DBETKernel(np.ascontiguousarray(strips), np.ascontiguousarray(shapes), float(params.air_density),
                       float(params.pressure_coefficient), float(params.drag_coefficient), THETA_MODES[params.theta],
                       REFERENCES[params.angle_reference])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def blade_forces(g, omega, q, dq, out):
     """DBET forces (n_b, 3) [N] in the wing frame, written into ``out``; returns the number of blades.
 
     g : DBETKernel; omega (3,) Ω [rad/s]; q, dq (n_m,) modal coordinates and rates.
     """
-    nb, nm = g.phi_tqc.shape
+    strips, shapes, rho, cp, cd0, theta_mode, reference = g.strips, g.shapes, g.rho, g.cp, g.cd0, g.theta_mode, \
+        g.reference
+    nb, nm = shapes.shape[1], shapes.shape[2]
     for j in range(nb):
         w = 0.0
         dw = 0.0
         for k in range(nm):
-            w += g.phi_tqc[j, k] * q[k]
-            dw += g.phi_tqc[j, k] * dq[k]
-        x = g.x_tqc[j]
-        yy = g.y[j]
+            w += shapes[PHI_TQC, j, k] * q[k]
+            dw += shapes[PHI_TQC, j, k] * dq[k]
+        x = strips[j, X_TQC]
+        yy = strips[j, Y]
+        chord = strips[j, CHORD]
         # V = Ω × (x, y, w) + dw e_z ; only the x and z components enter a blade element
         vx = omega[1] * w - omega[2] * yy
         vz = omega[0] * yy - omega[1] * x + dw
-        if g.theta_mode == 0:
+        if theta_mode == 0:
             slope = 0.0
             for k in range(nm):
-                slope += g.dphi_dx_tqc[j, k] * q[k]
+                slope += shapes[DPHI_DX_TQC, j, k] * q[k]
             theta = np.arctan(slope)
         else:
             rise = 0.0
             for k in range(nm):
-                rise += (g.phi_te[j, k] - g.phi_le[j, k]) * q[k]
-            theta = np.arctan2(rise, g.chord[j])
+                rise += (shapes[PHI_TE, j, k] - shapes[PHI_LE, j, k]) * q[k]
+            theta = np.arctan2(rise, chord)
         nx = -np.sin(theta)
         nz = np.cos(theta)
         ux = -vx
         uz = -vz
         speed = np.sqrt(ux * ux + uz * uz)
-        kq = 0.5 * g.rho * g.chord[j] * g.width[j] * speed
-        if g.reference == 0:
+        kq = 0.5 * rho * chord * strips[j, WIDTH] * speed
+        if reference == 0:
             un = ux * nx + uz * nz
             fx, fz = ux, uz
         else:  # angle of attack from the undeformed x axis (Eq. 19 literally), forces rotated by θ
             un = uz
             fx, fz = ux * nz + uz * nx, uz * nz - ux * nx
-        out[j, 0] = kq * (g.cp * un * nx + g.cd0 * fx)
+        out[j, 0] = kq * (cp * un * nx + cd0 * fx)
         out[j, 1] = 0.0
-        out[j, 2] = kq * (g.cp * un * nz + g.cd0 * fz)
+        out[j, 2] = kq * (cp * un * nz + cd0 * fz)
     return nb
 
 
 @njit(cache=True)
 def dbet_step_load(g, state, q, dq, omega, step, G, loads):
     """Step hook (rom.aero): the wing's force and moment about O at the step's start; G unchanged."""
-    blade_forces(g, omega, q, dq, state.forces)
-    nb, nm = g.phi_qc.shape
+    forces, points, strips, shapes = state.forces, state.points, g.strips, g.shapes
+    blade_forces(g, omega, q, dq, forces)
+    nb, nm = shapes.shape[1], shapes.shape[2]
     for j in range(nb):
         w = 0.0
         for k in range(nm):
-            w += g.phi_qc[j, k] * q[k]
-        state.points[j, 0] = g.x_qc[j]
-        state.points[j, 1] = g.y[j]
-        state.points[j, 2] = w
+            w += shapes[PHI_QC, j, k] * q[k]
+        points[j, 0] = strips[j, X_QC]
+        points[j, 1] = strips[j, Y]
+        points[j, 2] = w
     for k in range(6):
         loads[k] = 0.0
-    resultant(state.points, state.forces, loads)
+    resultant(points, forces, loads)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def dbet_stage_load(g, state, q, dq, omega, out):
     """Stage hook (rom.aero): Q_k of the blade forces at their quarter-chord points (Eq. 12)."""
-    blade_forces(g, omega, q, dq, state.forces)
-    generalized_force(state.forces[:, 2], g.phi_qc, out)
+    forces = state.forces
+    blade_forces(g, omega, q, dq, forces)
+    generalized_force(forces, g.shapes[PHI_QC], out)
 
 
 @njit(cache=True)
 def _force_history(g, om, q, dq):
     n_t = q.shape[0]
-    out = np.zeros((n_t, g.y.size, 3))
+    out = np.zeros((n_t, g.strips.shape[0], 3))
     for i in range(n_t):
         blade_forces(g, om[i], q[i], dq[i], out[i])
     return out

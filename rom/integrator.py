@@ -31,20 +31,20 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from numba.extending import register_jitable
 
 from .aero import Prepared, stage_load, step_load
 from .kinematics import Kinematics
-from .structure import ModalStructure, eq9_acceleration
+from .structure import ModalStructure, eq9_acceleration, modal_table
 
 MAX_STAGE_PHASE = 0.3  #: ω_max h per RK4 sub-step
 
-#: The retained modes: omega, zeta (n,) [rad/s, -]; a, b (n, 3); added_mass M_a and
-#: inverse_mass (I + M_a)⁻¹ (n, n); q_limit (n,) |q_k| beyond which the wing deflects more than its size.
-Structure = namedtuple("Structure", ["omega", "zeta", "a", "b", "added_mass", "inverse_mass", "q_limit"])
-#: Time stepping: n_steps output steps per wingbeat of n_sub RK4 sub-steps h [s]; omega, domega
-#: (2 n_sub n_steps, 3) Ω and dΩ/dt at t = k h / 2 over one period; wingbeat limits and tolerance.
-Control = namedtuple("Control", ["n_steps", "n_sub", "h", "omega", "domega", "min_wingbeats", "max_wingbeats",
+#: The retained modes: modes (n, 8) the table of rom.structure.modal_table (ω, ζ, a, b); added_mass
+#: M_a and inverse_mass (I + M_a)⁻¹ (n, n); q_limit (n,) |q_k| beyond which the wing deflects more
+#: than its size.
+Structure = namedtuple("Structure", ["modes", "added_mass", "inverse_mass", "q_limit"])
+#: Time stepping: n_steps output steps per wingbeat of n_sub RK4 sub-steps h [s]; kinematics
+#: (2 n_sub n_steps, 2, 3) Ω and dΩ/dt at t = k h / 2 over one period; wingbeat limits, tolerance.
+Control = namedtuple("Control", ["n_steps", "n_sub", "h", "kinematics", "min_wingbeats", "max_wingbeats",
                                  "tolerance"])
 #: Outputs (last wingbeat): q, dq, Q (n_steps, n); loads (n_steps, 6) force and moment about O;
 #: changes (max_wingbeats,) relative change of q per wingbeat.
@@ -117,24 +117,6 @@ def flight_setup(model, kinematics: Kinematics, n_modes, damping, settings: Flig
     return FlightSetup(structure, kinematics, period, n_steps, dt, n_sub, h, kin, q_limit, min_wb, max_wb, tol)
 
 
-@register_jitable
-def _acceleration(s, omega, domega, aero, q, dq, work, out):
-    """q̈ = (I + M_a)⁻¹ (Eq. 9 terms + G + stage load) at one stage into ``out``; the load
-    G + stage load is left in work[1]. aero = (kernel, state); work = (G, load, scratch)."""
-    G, load, tmp = work
-    for m in range(q.size):
-        load[m] = G[m]
-    stage_load(aero[0], aero[1], q, dq, omega, load)
-    eq9_acceleration(s, omega, domega, q, dq, tmp)
-    for m in range(q.size):
-        tmp[m] += load[m]
-    for m in range(q.size):
-        acc = 0.0
-        for j in range(q.size):
-            acc += s.inverse_mass[m, j] * tmp[j]
-        out[m] = acc
-
-
 @njit(cache=True)
 def state_status(q, dq, q_limit):
     """(status, mode): 0 fine, 1 non-finite, 2 deflection beyond the wing's size (|q_m| > q_limit_m)."""
@@ -164,67 +146,85 @@ def _integrate(s, c, kernel, state, hist):
     state: the aerodynamic model's, hist: History (written). Returns (wingbeats run, status, step,
     mode): status 0 converged or count reached, 1 non-finite, 2 runaway deflection, 3 tolerance not
     reached."""
-    nm = s.omega.size
-    n_k = 2 * c.n_sub * c.n_steps
-    h = c.h
+    # every field taken out of its tuple once: compiled code pays a reference count for each
+    # array it takes out of a tuple, which at every RK4 stage would cost more than DBET itself
+    modes, added_mass, inverse_mass, q_limit = s.modes, s.added_mass, s.inverse_mass, s.q_limit
+    n_steps, n_sub, h, kin = c.n_steps, c.n_sub, c.h, c.kinematics
+    hist_q, hist_dq, hist_Q, hist_loads, changes = hist.q, hist.dq, hist.Q, hist.loads, hist.changes
+    nm = modes.shape[0]
+    n_k = 2 * n_sub * n_steps
     q = np.zeros(nm)
     dq = np.zeros(nm)
-    work = (np.zeros(nm), np.zeros(nm), np.zeros(nm))
-    G, load = work[0], work[1]
-    aero = (kernel, state)
+    G, load, tmp = np.zeros(nm), np.zeros(nm), np.zeros(nm)
+
+    def acceleration(k, q, dq, out):
+        """q̈ = (I + M_a)⁻¹ (Eq. 9 terms + G + stage load) at kinematics sample k into ``out``;
+        the load G + stage load is left in ``load``."""
+        for m in range(nm):
+            load[m] = G[m]
+        stage_load(kernel, state, q, dq, (kin[k, 0, 0], kin[k, 0, 1], kin[k, 0, 2]), load)
+        eq9_acceleration(modes, kin, k, q, dq, tmp)
+        for m in range(nm):
+            tmp[m] += load[m]
+        for m in range(nm):
+            acc = 0.0
+            for j in range(nm):
+                acc += inverse_mass[m, j] * tmp[j]
+            out[m] = acc
+
     k1v, k2v, k3v, k4v = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
     tq, tv, k2q, k3q, k4q = np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm), np.empty(nm)
     loads = np.zeros(6)
-    prev = np.zeros((c.n_steps, nm))
+    prev = np.zeros((n_steps, nm))
     step = 0
     for wb in range(c.max_wingbeats):
-        for i in range(c.n_steps):
-            k0 = 2 * c.n_sub * i
+        for i in range(n_steps):
+            k0 = 2 * n_sub * i
             for m in range(nm):
                 G[m] = 0.0
-            step_load(kernel, state, q, dq, c.omega[k0], step, G, loads)
+            step_load(kernel, state, q, dq, (kin[k0, 0, 0], kin[k0, 0, 1], kin[k0, 0, 2]), step, G, loads)
             step += 1
             for m in range(nm):
-                hist.q[i, m] = q[m]
-                hist.dq[i, m] = dq[m]
+                hist_q[i, m] = q[m]
+                hist_dq[i, m] = dq[m]
             for k in range(6):
-                hist.loads[i, k] = loads[k]
+                hist_loads[i, k] = loads[k]
             for m in range(nm):
                 if not np.isfinite(G[m]):
                     return wb, 1, i, m
-            for sub in range(c.n_sub):
+            for sub in range(n_sub):
                 ka = (k0 + 2 * sub) % n_k
                 kb = (ka + 1) % n_k
                 kc = (ka + 2) % n_k
-                _acceleration(s, c.omega[ka], c.domega[ka], aero, q, dq, work, k1v)
+                acceleration(ka, q, dq, k1v)
                 if sub == 0:  # the generalised force the structure feels at t_i
                     for m in range(nm):
-                        hist.Q[i, m] = load[m]
+                        hist_Q[i, m] = load[m]
                         for j in range(nm):
-                            hist.Q[i, m] -= s.added_mass[m, j] * k1v[j]
+                            hist_Q[i, m] -= added_mass[m, j] * k1v[j]
                 for m in range(nm):
                     tq[m] = q[m] + 0.5 * h * dq[m]
                     tv[m] = dq[m] + 0.5 * h * k1v[m]
                     k2q[m] = tv[m]
-                _acceleration(s, c.omega[kb], c.domega[kb], aero, tq, tv, work, k2v)
+                acceleration(kb, tq, tv, k2v)
                 for m in range(nm):
                     tq[m] = q[m] + 0.5 * h * k2q[m]
                     tv[m] = dq[m] + 0.5 * h * k2v[m]
                     k3q[m] = tv[m]
-                _acceleration(s, c.omega[kb], c.domega[kb], aero, tq, tv, work, k3v)
+                acceleration(kb, tq, tv, k3v)
                 for m in range(nm):
                     tq[m] = q[m] + h * k3q[m]
                     tv[m] = dq[m] + h * k3v[m]
                     k4q[m] = tv[m]
-                _acceleration(s, c.omega[kc], c.domega[kc], aero, tq, tv, work, k4v)
+                acceleration(kc, tq, tv, k4v)
                 for m in range(nm):
                     q[m] += h / 6.0 * (dq[m] + 2.0 * k2q[m] + 2.0 * k3q[m] + k4q[m])
                     dq[m] += h / 6.0 * (k1v[m] + 2.0 * k2v[m] + 2.0 * k3v[m] + k4v[m])
-            status, m = state_status(q, dq, s.q_limit)
+            status, m = state_status(q, dq, q_limit)
             if status:
                 return wb, status, i, m
-        hist.changes[wb] = wingbeat_change(hist.q, prev)
-        if wb + 1 >= c.min_wingbeats and hist.changes[wb] < c.tolerance:
+        changes[wb] = wingbeat_change(hist_q, prev)
+        if wb + 1 >= c.min_wingbeats and changes[wb] < c.tolerance:
             return wb + 1, 0, 0, 0
     return c.max_wingbeats, 3, 0, 0
 
@@ -253,9 +253,9 @@ def run_loop(setup: FlightSetup, prepared: Prepared, cache: bool = True) -> Loop
     ma = np.ascontiguousarray(prepared.added_mass, dtype=float)
     if ma.shape != (nm, nm) or not np.all(np.isfinite(ma)):
         raise ValueError(f"the model's added mass must be a finite ({nm}, {nm}) matrix, got shape {ma.shape}")
-    s = Structure(st.omega, st.damping, st.a, st.b, ma, np.linalg.inv(np.eye(nm) + ma), setup.q_limit)
-    c = Control(n_steps, setup.n_sub, setup.h, setup.kin_half.angular_velocity, setup.kin_half.angular_acceleration,
-                setup.min_wb, setup.max_wb, setup.tol)
+    s = Structure(modal_table(st), ma, np.linalg.inv(np.eye(nm) + ma), setup.q_limit)
+    kin = np.ascontiguousarray(np.stack([setup.kin_half.angular_velocity, setup.kin_half.angular_acceleration], axis=1))
+    c = Control(n_steps, setup.n_sub, setup.h, kin, setup.min_wb, setup.max_wb, setup.tol)
     hist = History(np.zeros((n_steps, nm)), np.zeros((n_steps, nm)), np.zeros((n_steps, nm)),
                    np.zeros((n_steps, 6)), np.zeros(setup.max_wb))
     t0 = time.perf_counter()

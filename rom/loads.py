@@ -15,16 +15,16 @@ from numba import njit
 
 
 @njit(cache=True)
-def generalized_force(fz, phi, out):
-    """Add Q_k = Σ_p fz_p φ_k(r_p) (Eq. 12) to ``out`` (n_modes,).
+def generalized_force(forces, phi, out):
+    """Add Q_k = Σ_p F_z,p φ_k(r_p) (Eq. 12) to ``out`` (n_modes,).
 
-    fz (n_p,) normal (wing-frame z) force of each point load [N]; phi (n_p, n_modes) the
-    mass-normalised modes at the load points [kg^-1/2]; out [N kg^-1/2].
+    forces (n_p, 3) point loads, wing frame [N] (only F_z works on the modes); phi (n_p, n_modes)
+    the mass-normalised modes at the load points [kg^-1/2]; out [N kg^-1/2].
     """
     for m in range(out.size):
         s = 0.0
-        for p in range(fz.size):
-            s += fz[p] * phi[p, m]
+        for p in range(forces.shape[0]):
+            s += forces[p, 2] * phi[p, m]
         out[m] += s
 
 

@@ -22,7 +22,6 @@ q (n_t, n_modes). SI units.
 
 from __future__ import annotations
 
-from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,32 +85,36 @@ class ModalStructure:
         return self.omega**2 - (omega_wing[:, 0] ** 2 + omega_wing[:, 1] ** 2)[:, None]
 
 
-#: The compiled view of the retained modes: omega, zeta (n,) [rad/s, -]; a, b (n, 3) [kg^1/2 m].
-ModesKernel = namedtuple("ModesKernel", ["omega", "zeta", "a", "b"])
+def modal_table(s: ModalStructure) -> np.ndarray:
+    """The compiled view of the retained modes, one row per mode: (n, 8) columns ω_k [rad/s], ζ_k,
+    a_k (3) and b_k (3) [kg^1/2 m]. One array, not a tuple of four: compiled code pays a reference
+    count for every array it takes out of a tuple, and Eq. 9 is evaluated at every RK4 stage."""
+    return np.ascontiguousarray(np.column_stack([s.omega, s.damping, s.a, s.b]), dtype=float)
 
 
 @njit(cache=True)
-def eq9_acceleration(modes, omega, domega, q, dq, out):
+def eq9_acceleration(modes, kinematics, k, q, dq, out):
     """Eq. 9 without Q_k at one instant: q̈ into ``out`` (n,), the one implementation of Eq. 9.
 
-    modes : any named tuple with the fields of :data:`ModesKernel`; omega, domega (3,) Ω and dΩ/dt
-    [rad/s, rad/s²]; q, dq (n,).
+    modes : (n, 8) :func:`modal_table`; kinematics : (n_k, 2, 3) Ω and dΩ/dt [rad/s, rad/s²] at
+    the sample times, k the sample; q, dq (n,).
     q̈_k = dΩ/dt · b_k - Ω_z Ω · a_k - 2 ζ_k ω_k q̇_k - [ω_k² - (Ω_x² + Ω_y²)] q_k.
     """
-    omega_n, zeta, a, b = modes.omega, modes.zeta, modes.a, modes.b
-    w0, w1, w2 = omega[0], omega[1], omega[2]
+    w0, w1, w2 = kinematics[k, 0, 0], kinematics[k, 0, 1], kinematics[k, 0, 2]
+    d0, d1, d2 = kinematics[k, 1, 0], kinematics[k, 1, 1], kinematics[k, 1, 2]
     soft = w0 * w0 + w1 * w1
     for m in range(q.size):
-        forcing = domega[0] * b[m, 0] + domega[1] * b[m, 1] + domega[2] * b[m, 2] \
-            - w2 * (w0 * a[m, 0] + w1 * a[m, 1] + w2 * a[m, 2])
-        out[m] = forcing - 2.0 * zeta[m] * omega_n[m] * dq[m] - (omega_n[m] * omega_n[m] - soft) * q[m]
+        omega_n, zeta = modes[m, 0], modes[m, 1]
+        forcing = d0 * modes[m, 5] + d1 * modes[m, 6] + d2 * modes[m, 7] \
+            - w2 * (w0 * modes[m, 2] + w1 * modes[m, 3] + w2 * modes[m, 4])
+        out[m] = forcing - 2.0 * zeta * omega_n * dq[m] - (omega_n * omega_n - soft) * q[m]
 
 
 @njit(cache=True)
-def _eq9_history(modes, omega, domega, q, dq):
+def _eq9_history(modes, kinematics, q, dq):
     out = np.empty(q.shape)
     for i in range(q.shape[0]):
-        eq9_acceleration(modes, omega[i], domega[i], q[i], dq[i], out[i])
+        eq9_acceleration(modes, kinematics, i, q[i], dq[i], out[i])
     return out
 
 
@@ -119,8 +122,8 @@ def modal_acceleration(s: ModalStructure, omega_wing, domega_wing, q, dq, genera
     """q̈ (n_t, n) from Eq. 9 (:func:`eq9_acceleration`) for Ω, dΩ/dt (n_t, 3), q, q̇ (n_t, n) and Q_k
     (broadcast to (n_t, n))."""
     c = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
-    free = _eq9_history(ModesKernel(s.omega, s.damping, s.a, s.b), c(omega_wing), c(domega_wing), c(q), c(dq))
-    return free + generalized_force
+    kin = c(np.stack([omega_wing, domega_wing], axis=1))  # (n_t, 2, 3)
+    return _eq9_history(modal_table(s), kin, c(q), c(dq)) + generalized_force
 
 
 def angular_momentum(s: ModalStructure, omega_wing, q, dq) -> np.ndarray:

@@ -133,7 +133,7 @@ def strip_step(g, st, q, dq, om, step, Q, total):
             r3[i, 1] = y[b]
             r3[i, 2] = points[b, i, 1]
         resultant(r3, f3, blade_total[b])
-        generalized_force(f3[:, 2], phi_vortex[b], blade_q[b])
+        generalized_force(f3, phi_vortex[b], blade_q[b])
         for i in range(nn - 1):
             gprev2[b, i] = gprev[b, i]
             gprev[b, i] = gam[b, i]

@@ -31,12 +31,17 @@ def flexible():
 
 def test_rigid_wing_uvlm_and_dbet_are_the_same_order(rigid):
     """VALIDATION.md explains the differences (wake, added mass, no C_D0 skin friction in UVLM)."""
-    u = fly(rigid, PAPER, UVLMParameters(n_blades=10), settings=FlightSettings(wingbeats=3)).summary()
-    d = fly(rigid, PAPER, DBETParameters()).summary()
+    ru = fly(rigid, PAPER, UVLMParameters(n_blades=10), settings=FlightSettings(wingbeats=3))
+    rd = fly(rigid, PAPER, DBETParameters())
+    u, d = ru.summary(), rd.summary()
     assert 0.7 < u["peak_wing_force_n"][2] / d["peak_wing_force_n"][2] < 1.4
     assert 0.7 < u["mean_lift_n"] / d["mean_lift_n"] < 1.4
     assert 0.7 < u["mean_power_w"] / d["mean_power_w"] < 1.4
-    assert u["peak_wing_force_n"][1] == 0.0
+    # the air only takes energy from a rigid wing flapping in still air: the aerodynamic moment
+    # opposes the rotation on average, and its power is most of the total (Eq. 28)
+    for r in (ru, rd):
+        aero_power = -np.mean(np.einsum("ti,ti->t", r.moment_aero, r.omega_wing))
+        assert 0.5 * r.summary()["mean_power_w"] < aero_power <= 1.0001 * r.summary()["mean_power_w"]
 
 
 def test_one_blade_in_pure_pitch_is_the_2d_solver():
@@ -141,3 +146,30 @@ def test_implicit_added_mass_keeps_a_light_wing_stable():
     assert np.allclose(ma, ma.T, rtol=1e-3, atol=1e-6 * np.abs(ma).max())
     assert np.all(np.linalg.eigvalsh(0.5 * (ma + ma.T)) > 0)
     assert added_mass(g.x_nodes, g.phi_nodes, g.phi_vortex, g.width, 2.36, 0.25) == pytest.approx(2 * ma)
+
+
+def test_added_mass_is_the_linearised_lattice_step(flexible):
+    """M_a against a finite-difference linearisation of the lattice itself: the first step from rest
+    (Ω = 0, q = 0) with a modal velocity q̇ = ε e_m gives, through the unsteady Bernoulli term,
+    Q = -M_a e_m ε / dt (the backward difference's first step is Γ / dt), to O(ε²): the quasi-steady
+    term and the shed vortex's offset are second order at rest. At rest the shed vortex leaves at
+    the trailing edge, so the comparison is with added_mass(shed_fraction -> 0)."""
+    from flapwing.rom import uvlm
+    from flapwing.rom.integrator import flight_setup
+
+    params = UVLMParameters(n_blades=5, n_panels=12, n_wake=10)
+    setup = flight_setup(flexible, PAPER, 2, 0.05, FlightSettings(wingbeats=1), 200)
+    g = uvlm_geometry(flexible, params, 2)
+    ma = uvlm.added_mass(g.x_nodes, g.phi_nodes, g.phi_vortex, g.width, params.air_density, 1e-9)
+    eps, fd = 1e-7, np.zeros((2, 2))
+    for m in range(2):
+        prep = uvlm.prepare(flexible, params, setup)
+        dq = np.zeros(2)
+        dq[m] = eps
+        Q, total = np.zeros(2), np.zeros(6)
+        uvlm.strip_step(prep.kernel, prep.state, np.zeros(2), dq, np.zeros(3), 0, Q, total)
+        fd[:, m] = -Q * setup.dt / eps
+    assert fd == pytest.approx(ma, rel=1e-5, abs=1e-5 * np.abs(ma).max())
+    # and the shed vortex's position matters at the level the flight uses (a quarter panel)
+    ma_flight = uvlm.added_mass(g.x_nodes, g.phi_nodes, g.phi_vortex, g.width, params.air_density, 0.25)
+    assert not np.allclose(ma_flight, ma, rtol=1e-3)
