@@ -145,6 +145,8 @@ class FlightConfig:
                                f"wingbeats (default {FlightSettings.tolerance:g})", _S)
     max_wingbeats: int = _option(FlightSettings.max_wingbeats, "positive_int",
                                  f"give up after this many wingbeats (default {FlightSettings.max_wingbeats})", _S)
+    max_memory_gb: float = _option(FlightSettings.max_memory_gb, "positive", "refuse a run whose estimated memory "
+                                   f"exceeds this [GiB] (default {FlightSettings.max_memory_gb:g})", _S)
 
     def __post_init__(self) -> None:
         bad = problems(self.__dict__)
@@ -173,7 +175,7 @@ class FlightConfig:
 
     def settings(self) -> FlightSettings:
         return FlightSettings(self.steps_per_wingbeat, self.wingbeats, self.tolerance, min(3, self.max_wingbeats),
-                              self.max_wingbeats)
+                              self.max_wingbeats, self.max_memory_gb)
 
     def inputs(self) -> tuple:
         """(kinematics, aerodynamic parameters, settings), every check done: call it before anything long."""
@@ -190,6 +192,33 @@ class FlightConfig:
 
 
 OPTIONS = {f.name: f for f in fields(FlightConfig)}
+
+#: The summary values the half-resolution check compares.
+CHECKED = ("mean_lift_n", "mean_power_w", "tip_te_peak_deflection_m")
+
+
+def resolution_check(config: FlightConfig, model, result) -> dict:
+    """An inexpensive error estimate of a finished flight: the same flight with half the output
+    steps (same wingbeats), and the relative change of mean lift, mean power and peak deflection.
+
+    For a method of order p the error of the full-resolution result is about change / (2^p - 1);
+    the RK4 structure is fourth order but the lumped-vortex UVLM only first order in dt with fixed
+    panels (VALIDATION.md), so the change itself is reported, an upper estimate of the error. When
+    half the steps would fall below the minimum (rom.resolution), the check doubles instead: the
+    change is then to the finer run and ``steps`` says which.
+    """
+    from .resolution import minimum_steps
+
+    kinematics, aero, settings = config.inputs()
+    n = result.info["steps_per_wingbeat"]
+    half = n // 2
+    other = half if half >= minimum_steps(kinematics) else 2 * n
+    from dataclasses import replace
+
+    check = replace(config, steps_per_wingbeat=other, wingbeats=result.wingbeats_run).fly(model).summary()
+    full = result.summary()
+    change = {k: (check[k] - full[k]) / abs(full[k]) if full[k] != 0 else 0.0 for k in CHECKED}
+    return {"steps": other, "relative_change": change, "max_relative_change": max(abs(v) for v in change.values())}
 
 
 def expected(name: str) -> str:

@@ -24,7 +24,6 @@ Kernel arguments are grouped in named tuples (:data:`Structure`, :data:`Control`
 
 from __future__ import annotations
 
-import math
 import time
 from collections import namedtuple
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ from numba import njit
 
 from .aero import Prepared, stage_load, step_load
 from .kinematics import Kinematics
+from .resolution import check_memory, check_steps, substeps
 from .structure import ModalStructure, eq9_acceleration, modal_table
 
 MAX_STAGE_PHASE = 0.3  #: ω_max h per RK4 sub-step
@@ -60,6 +60,7 @@ class FlightSettings:
     tolerance: float = 1e-6
     min_wingbeats: int = 3
     max_wingbeats: int = 200
+    max_memory_gb: float = 4.0  #: refuse a run needing more (rom.resolution.memory_estimate)
 
     def __post_init__(self) -> None:
         for name in ("steps_per_wingbeat", "wingbeats", "min_wingbeats", "max_wingbeats"):
@@ -72,6 +73,8 @@ class FlightSettings:
             raise ValueError(f"tolerance must be positive, got {self.tolerance!r}")
         if self.min_wingbeats > self.max_wingbeats:
             raise ValueError("min_wingbeats must not exceed max_wingbeats")
+        if isinstance(self.max_memory_gb, bool) or not (np.isfinite(self.max_memory_gb) and self.max_memory_gb > 0):
+            raise ValueError(f"max_memory_gb must be positive, got {self.max_memory_gb!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,8 +106,10 @@ def flight_setup(model, kinematics: Kinematics, n_modes, damping, settings: Flig
     nm = structure.n_modes
     period = kinematics.period
     n_steps = int(settings.steps_per_wingbeat or default_steps)
+    check_steps(n_steps, kinematics)
     dt = period / n_steps
-    n_sub = max(1, math.ceil(structure.omega.max() * dt / MAX_STAGE_PHASE))
+    n_sub = substeps(structure.omega.max(), dt, MAX_STAGE_PHASE)
+    check_memory(n_steps, n_sub, nm, settings.max_memory_gb)
     h = dt / n_sub
     kin = kinematics.evaluate(np.arange(2 * n_sub * n_steps) * (h / 2))
     extent = float(np.ptp(model.mesh.points, axis=0).max())

@@ -116,9 +116,11 @@ def test_bad_uvlm_parameters(kwargs, match):
 
 
 def test_too_large_a_time_step_is_refused(flexible):
-    fast = Kinematics.harmonic(frequency=400.0)
+    """The air's travel per step over a chord is 2π Φ y / (c n) for a roll of amplitude Φ, whatever
+    the frequency: a 3 rad pure roll at the minimum 24 steps moves 1.8 chords at the tip blade."""
+    wide = Kinematics(Harmonic(3.0, 10.0), Harmonic(0.0, 10.0), Harmonic(0.0, 10.0))
     with pytest.raises(ValueError, match="time step is too large.*cross the plate"):
-        fly(flexible, fast, SMALL, settings=FlightSettings(steps_per_wingbeat=4, wingbeats=1))
+        fly(flexible, wide, SMALL, settings=FlightSettings(steps_per_wingbeat=24, wingbeats=1))
 
 
 def test_diverging_uvlm_run_says_when_and_where():

@@ -1,0 +1,77 @@
+"""Time resolution: the fewest output steps per wingbeat the physics allows, the memory a run
+needs, and a half-resolution check of a finished flight.
+
+**Minimum steps.** At a periodic steady state every output is periodic in the wingbeat, so what
+the output steps must resolve is the harmonic content of the forcing: the wing frame's angular
+velocity Ω(t) (Eq. 1), which drives Eq. 9 and every aerodynamic load. Let H be the highest
+harmonic of Ω holding more than 1 % of its largest harmonic amplitude (Table I kinematics: H = 4;
+a pure roll: 1). A run needs at least ``SAMPLES_PER_HARMONIC`` = 6 output steps per period of that
+harmonic and never fewer than ``MIN_STEPS`` = 24 (the loads are nonlinear in the velocity, |U| U,
+whose harmonics decay slowly even for a single-harmonic stroke): n >= max(24, 6 H) (Table I: 24). Measured on the paper's wing (DBET, against 800 steps): with 24
+steps mean lift and power are within 0.01 % and the peak tip deflection within 0.4 %; with 16 the
+peak is 3 % low, with 8 11 % low, and with 4 the mean lift is 23 % off (issue 12). The structure's
+own time scale needs no output steps: the integrator sub-steps RK4 so that ω_max h <= 0.3.
+
+**Memory.** :func:`memory_estimate` counts the arrays a flight allocates (kinematics samples at
+every half RK4 sub-step, histories, the model's state) so a run can be refused before allocating
+(``FlightSettings.max_memory_gb``, default 4 GiB).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+SAMPLES_PER_HARMONIC = 6  #: output steps per period of the highest significant harmonic of Ω
+MIN_STEPS = 24  #: the fewest output steps per wingbeat for any kinematics
+HARMONIC_THRESHOLD = 0.01  #: a harmonic of Ω counts when its amplitude exceeds this fraction of the largest
+_FFT_SAMPLES = 512  #: samples per period for the harmonic analysis of Ω
+
+
+def highest_harmonic(kinematics) -> int:
+    """H: the highest harmonic of Ω(t) (Eq. 1) with more than 1 % of its largest harmonic amplitude."""
+    t = np.arange(_FFT_SAMPLES) * (kinematics.period / _FFT_SAMPLES)
+    om = kinematics.evaluate(t).angular_velocity  # (n, 3)
+    amp = np.abs(np.fft.rfft(om, axis=0))[1:].max(axis=1)  # harmonics 1 .. n/2
+    if not np.any(amp > 0):
+        return 1  # no rotation at all
+    return int(np.nonzero(amp > HARMONIC_THRESHOLD * amp.max())[0].max()) + 1
+
+
+def minimum_steps(kinematics) -> int:
+    """The fewest output steps per wingbeat for these kinematics: max(24, 6 H)."""
+    return max(MIN_STEPS, SAMPLES_PER_HARMONIC * highest_harmonic(kinematics))
+
+
+def check_steps(n_steps: int, kinematics) -> None:
+    """Refuse fewer output steps per wingbeat than :func:`minimum_steps`."""
+    n_min = minimum_steps(kinematics)
+    if n_steps < n_min:
+        h = highest_harmonic(kinematics)
+        raise ValueError(f"steps_per_wingbeat = {n_steps} is below the minimum {n_min} for these kinematics (the "
+                         f"wing's angular velocity has harmonics up to {h} x the flapping frequency, each needing "
+                         f"{SAMPLES_PER_HARMONIC} output steps per period, and never fewer than {MIN_STEPS}): "
+                         f"use --steps-per-wingbeat {n_min} or more")
+
+
+def memory_estimate(n_steps: int, n_sub: int, n_modes: int) -> float:
+    """Bytes a flight's integrator allocates (model state excluded): Ω, dΩ/dt and the angles at
+    every half sub-step (2 n_sub n_steps samples x 3 arrays x 3 components, about 4 times that
+    while evaluating them), and the histories (n_steps x (3 n_modes + 6 + the result's 30 columns))."""
+    samples = 2.0 * n_sub * n_steps
+    return 8.0 * (samples * 9 * 4 + n_steps * (3 * n_modes + 36))
+
+
+def check_memory(n_steps: int, n_sub: int, n_modes: int, limit_gb: float) -> None:
+    """Refuse a run whose :func:`memory_estimate` exceeds ``limit_gb`` GiB, before allocating it."""
+    need = memory_estimate(n_steps, n_sub, n_modes)
+    if need > limit_gb * 2.0**30:
+        raise ValueError(f"this run would need about {need / 2.0**30:.3g} GiB ({n_steps} output steps per wingbeat x "
+                         f"{n_sub} RK4 sub-steps each), above the limit of {limit_gb:g} GiB (--max-memory-gb): "
+                         "check the flapping frequency and --steps-per-wingbeat")
+
+
+def substeps(omega_max: float, dt: float, max_phase: float) -> int:
+    """RK4 sub-steps per output step so that ω_max h <= max_phase (any size: checked before use)."""
+    return max(1, math.ceil(omega_max * dt / max_phase))
