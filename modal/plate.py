@@ -19,6 +19,13 @@ Vandermonde matrix in global coordinates, which is badly conditioned for element
 millimetres far from the origin. The matrices are rescaled to SI: K = K_ξ / L², M = L² M_ξ.
 The derivative DOFs are therefore ξ-derivatives; :class:`modal.model.ModalModel` hides this.
 
+Speed: the element basis (inverse Vandermonde matrices, basis values and derivatives at the
+quadrature points) is built for all triangles at once by :mod:`modal.argyris`, bit-for-bit equal
+to scikit-fem's per-function loops (``make_basis(..., vectorised=False)`` keeps those), and K, M
+are batched element products (:func:`plate_element_matrices`). Even on the scaled mesh the power
+basis cancels 5 to 8 digits in the basis values, so only the same operations in the same order
+reproduce today's M to better than 1e-9: the equality is kept on purpose.
+
 Clamped leading edge (``"rigid leading edge"`` of the paper): w = 0 and ∇w = 0 along the edge.
 For Argyris this fixes w, w_x, w_y, the tangential second derivatives w_tt, w_tn at every
 leading-edge vertex and the normal derivative DOF of every leading-edge facet, while w_nn stays
@@ -61,11 +68,19 @@ class Scaling:
         return cls(np.asarray(points, float).mean(axis=0), float(np.ptp(points, axis=0).max()))
 
 
-def make_element(name: ElementName):
-    """A fresh scikit-fem element (ElementGlobal caches per-mesh data on the instance)."""
+def make_element(name: ElementName, vectorised: bool = True):
+    """A fresh scikit-fem element (ElementGlobal caches per-mesh data on the instance).
+
+    ``vectorised=False`` gives scikit-fem's own classes (the reference the vectorised ones are
+    tested against, bit-for-bit: :mod:`modal.argyris`)."""
     from skfem import ElementTriArgyris, ElementTriMorley
 
-    factories = {"argyris": ElementTriArgyris, "morley": ElementTriMorley}
+    from .argyris import ElementTriArgyrisVectorised, ElementTriMorleyVectorised
+
+    factories = {
+        True: {"argyris": ElementTriArgyrisVectorised, "morley": ElementTriMorleyVectorised},
+        False: {"argyris": ElementTriArgyris, "morley": ElementTriMorley},
+    }[bool(vectorised)]
     if name not in factories:
         raise ValueError(f"element must be one of {sorted(factories)}, got {name!r}")
     return factories[name]()
@@ -74,12 +89,12 @@ def make_element(name: ElementName):
 INTORDER = {"argyris": 10, "morley": 4}
 
 
-def make_basis(mesh: PlanarMesh, element: ElementName, scaling: Scaling):
-    """scikit-fem basis on the scaled mesh."""
+def make_basis(mesh: PlanarMesh, element: ElementName, scaling: Scaling, vectorised: bool = True):
+    """scikit-fem basis on the scaled mesh (``vectorised=False``: scikit-fem's own element)."""
     from skfem import Basis, MeshTri
 
     m = MeshTri(scaling.to_reference(mesh.points).T.copy(), mesh.triangles.T.copy())
-    return Basis(m, make_element(element), intorder=INTORDER[element])
+    return Basis(m, make_element(element, vectorised), intorder=INTORDER[element])
 
 
 def field_at_quadrature(basis, field) -> np.ndarray | float:
@@ -120,16 +135,29 @@ class PlateOperators:
     areal_density: np.ndarray | float  # ρh at quadrature points [kg m^-2]
 
 
-def assemble_plate(basis, material: PlateMaterial, scaling: Scaling) -> PlateOperators:
-    """Assemble K and M (SI) of the Kirchhoff plate on ``basis`` (scaled mesh)."""
+def assemble_plate(basis, material: PlateMaterial, scaling: Scaling, vectorised: bool = True) -> PlateOperators:
+    """Assemble K and M (SI) of the Kirchhoff plate on ``basis`` (scaled mesh).
+
+    On a vectorised element's basis (:mod:`modal.argyris`) the element matrices are batched
+    products over all triangles (:func:`plate_element_matrices`); otherwise, or with
+    ``vectorised=False``, scikit-fem's forms below assemble them pair by pair of basis functions.
+    Both give the same matrices to round-off (``tests/test_argyris_fast.py``: below 1e-15)."""
     from skfem import BilinearForm, asm
     from skfem.helpers import dd, ddot, eye, trace
+
+    from .argyris import VectorisedGlobalElement
 
     nu = material.poisson_ratio
     h = field_at_quadrature(basis, material.thickness)
     rho = field_at_quadrature(basis, material.density)
     rigidity = material.youngs_modulus * np.power(h, 3) / (12.0 * (1.0 - nu**2))
     areal_density = rho * h
+    L = scaling.length
+    if vectorised and isinstance(basis.elem, VectorisedGlobalElement):
+        B = basis.elem.basis_arrays(basis.mapping, basis.X, basis.tind)
+        K_e, M_e = plate_element_matrices(B, basis.dx, rigidity, areal_density, nu)
+        K, M = _assemble_element_matrices(basis, K_e, M_e)
+        return PlateOperators(K / L**2, M * L**2, areal_density)
 
     @BilinearForm
     def bending(u, v, w):
@@ -142,10 +170,54 @@ def assemble_plate(basis, material: PlateMaterial, scaling: Scaling) -> PlateOpe
     def inertia(u, v, w):
         return w.rho_h * u * v
 
-    L = scaling.length
     K = asm(bending, basis, D=rigidity) / L**2
     M = asm(inertia, basis, rho_h=areal_density) * L**2
     return PlateOperators(K.tocsr(), M.tocsr(), areal_density)
+
+
+def plate_element_matrices(B: np.ndarray, dx: np.ndarray, rigidity, areal_density, nu: float):
+    """Element stiffness and mass matrices of the Kirchhoff plate, all triangles at once.
+
+    k_e(φ_j, φ_i) = Σ_q dx_q D_q [κ_j : κ_i (1 - ν) + ν tr κ_j tr κ_i],   κ = ∇∇φ,
+    m_e(φ_j, φ_i) = Σ_q dx_q (ρh)_q φ_j φ_i: the forms of :func:`assemble_plate`, written with
+    κ = ((a, b), (b, c)) as a_j (a_i + ν c_i) + c_j (c_i + ν a_i) + 2 (1 - ν) b_j b_i.
+
+    B (n_basis, 7, n_elem, n_qp) stacked basis (:data:`modal.argyris.SLOTS`); dx (n_elem, n_qp)
+    quadrature weights times |det J|; rigidity D and areal density ρh floats or (n_elem, n_qp).
+    Returns K_e, M_e (n_elem, n_basis, n_basis), [e, j, i] = form(φ_j, φ_i) on triangle e.
+    Summed in another order than scikit-fem's forms: equal to round-off (1e-16 relative).
+    """
+    n_basis, _, n_elem, n_qp = B.shape
+    wk = np.broadcast_to(rigidity * dx, (n_elem, n_qp))[:, None, :]
+    wm = np.broadcast_to(areal_density * dx, (n_elem, n_qp))[:, None, :]
+    kappa = np.empty((n_elem, n_basis, 3, n_qp))  # (a, c, b) per basis function
+    moment = np.empty_like(kappa)  # weighted (a + ν c, c + ν a, 2 (1 - ν) b)
+    for s, slot in enumerate((3, 6, 4)):
+        kappa[:, :, s] = B[:, slot].transpose(1, 0, 2)
+    a, c, b = kappa[:, :, 0], kappa[:, :, 1], kappa[:, :, 2]
+    np.multiply(a + nu * c, wk, out=moment[:, :, 0])
+    np.multiply(c + nu * a, wk, out=moment[:, :, 1])
+    np.multiply(2.0 * (1.0 - nu) * b, wk, out=moment[:, :, 2])
+    shape = (n_elem, n_basis, 3 * n_qp)
+    K_e = np.matmul(kappa.reshape(shape), moment.reshape(shape).transpose(0, 2, 1))
+    phi = np.ascontiguousarray(B[:, 0].transpose(1, 0, 2))  # (n_elem, n_basis, n_qp)
+    M_e = np.matmul(phi, (phi * wm).transpose(0, 2, 1))
+    return K_e, M_e
+
+
+def _assemble_element_matrices(basis, *element_matrices: np.ndarray) -> list[sp.csr_matrix]:
+    """Global CSR matrices from (n_elem, n_basis, n_basis) element matrices, with the entry
+    layout of scikit-fem's ``BilinearForm.assemble`` (so duplicates sum in the same order)."""
+    dofs = basis.element_dofs  # (n_basis, n_elem)
+    n_basis, n_elem = dofs.shape
+    rows = np.broadcast_to(dofs[None, :, :], (n_basis, n_basis, n_elem)).ravel()  # [j, i, e] -> dof i
+    cols = np.broadcast_to(dofs[:, None, :], (n_basis, n_basis, n_elem)).ravel()  # [j, i, e] -> dof j
+    out = []
+    for A_e in element_matrices:
+        A = sp.coo_matrix((A_e.transpose(1, 2, 0).ravel(), (rows, cols)), shape=(basis.N, basis.N))
+        A.eliminate_zeros()
+        out.append(A.tocsr())
+    return out
 
 
 def _vertex_normals(mesh: PlanarMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -231,12 +303,17 @@ def n_free_dofs(mesh: PlanarMesh, element: ElementName = "argyris") -> int:
     return n_nodes + n_edges - len(le_nodes) - n_le_edges
 
 
-def solve_modes(K: sp.spmatrix, M: sp.spmatrix, T: sp.spmatrix, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+def solve_modes(K: sp.spmatrix, M: sp.spmatrix, T: sp.spmatrix, n_modes: int,
+                factorisation: Literal["symmetric", "scipy"] = "symmetric") -> tuple[np.ndarray, np.ndarray]:
     """Lowest ``n_modes`` of K x = ω² M x under u = T u_r.
 
     Returns ω² (n_modes,) [rad² s⁻²] ascending and mass-normalised modes (n_dofs, n_modes)
-    with Φᵀ M Φ = I (Eq. 7) and Φᵀ K Φ = diag(ω²) (Eq. 8).
+    with Φᵀ M Φ = I (Eq. 7) and Φᵀ K Φ = diag(ω²) (Eq. 8). ``factorisation`` of the reduced K
+    for shift-invert on the sparse path: ``"symmetric"`` (:func:`_spd_inverse`) or ``"scipy"``
+    (eigsh's own); they agree to the round-off of K (about 1e-11 relative in ω on the hawkmoth).
     """
+    if factorisation not in ("symmetric", "scipy"):
+        raise ValueError(f"factorisation must be 'symmetric' or 'scipy', got {factorisation!r}")
     from scipy.linalg import eigh
     from scipy.sparse.linalg import eigsh
 
@@ -250,10 +327,29 @@ def solve_modes(K: sp.spmatrix, M: sp.spmatrix, T: sp.spmatrix, n_modes: int) ->
     else:
         # sigma = 0: the clamped plate is positive definite; shift-invert finds the lowest modes.
         # A fixed start vector (ARPACK's default is random) makes repeated runs bit-for-bit equal.
-        lam, X = eigsh(Kr, k=n_modes, M=Mr, sigma=0.0, which="LM", v0=np.full(n_r, 1.0 / np.sqrt(n_r)))
+        lam, X = eigsh(Kr, k=n_modes, M=Mr, sigma=0.0, which="LM", v0=np.full(n_r, 1.0 / np.sqrt(n_r)),
+                       OPinv=_spd_inverse(Kr) if factorisation == "symmetric" else None)
     order = np.argsort(lam)
     lam, X = lam[order], X[:, order]
     if np.any(lam <= 0):
         raise ValueError(f"non-positive eigenvalue {lam.min():.3g}: the plate is not properly clamped")
     X = X / np.sqrt(np.einsum("ik,ik->k", X, Mr @ X))
     return lam, T @ X
+
+
+def _spd_inverse(A: sp.csc_matrix):
+    """x -> A⁻¹ x for the clamped stiffness (symmetric positive definite), for shift-invert at 0.
+
+    SuperLU in symmetric mode: minimum degree on Aᵀ + A and diagonal pivots (no pivoting is
+    needed for a positive definite matrix), 20 % less fill and half the time of scipy's default
+    (COLAMD with partial pivoting) on the plate matrices. If a zero pivot stops it (a singular
+    matrix: a plate that is not clamped), the default factorisation takes over and reports as
+    before; an indefinite K shows up as a non-positive eigenvalue in :func:`solve_modes`.
+    """
+    from scipy.sparse.linalg import LinearOperator, splu
+
+    try:
+        lu = splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError:
+        lu = splu(A)
+    return LinearOperator(A.shape, matvec=lu.solve, dtype=A.dtype)
