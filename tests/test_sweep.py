@@ -174,7 +174,7 @@ def test_dask_local_cluster_equals_local(tmp_path):
     ({"grid": {"stiffness": [1, 2]}}, r"unknown parameter names in grid: \['stiffness'\]"),
     ({"base": {"mass": 40}}, r"unknown parameter names in base: \['mass'\]"),
     ({"grid": {"f1_hz": [40, -5]}}, r"case 1 \(f1_hz=-5\): f1_hz = -5"),
-    ({"grid": {"model": ["dbet", "cfd"]}}, r"model = 'cfd', expected one of 'dbet', 'uvlm', 'vacuum'"),
+    ({"grid": {"model": ["dbet", "cfd"]}}, r"model = 'cfd', expected one of 'dbet', 'uvlm'"),
     ({"gird": {"f1_hz": [40]}}, "unknown sweep spec sections"),
     ([1, 2], "must be a mapping"),
 ])
@@ -209,6 +209,6 @@ def test_cli_sweep_toml(tmp_path, capsys):
 def test_case_ids_are_stable():
     """The id of a case is a function of its complete inputs only (defaults filled in, any key order),
     and does not change between versions: a sweep folder written before resumes after."""
-    a, b = expand({"cases": [{"f1_hz": 40.0}, {"f1_hz": 40.0, "mass_mg": None}]})
+    (a,), (b,) = expand({"cases": [{"f1_hz": 40.0}]}), expand({"cases": [{"f1_hz": 40.0, "mass_mg": None}]})
     assert case_id(a) == case_id(b) == case_id(dict(reversed(list(a.items())))) == "8554dee60ed2c2da"
     assert case_id({**a, "f1_hz": 40.1}) != case_id(a)

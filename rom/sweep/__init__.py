@@ -22,6 +22,18 @@ the table ``results.csv`` (one row per case). Re-running with the same folder sk
 with a valid record and redoes missing, partial or corrupt ones. A case that fails (a diverging
 wing, say) is recorded with its error and the others go on.
 
+**Safe to stop, kill or start twice.** Ctrl-C or SIGTERM stops a sweep within seconds
+(:class:`SweepInterrupted`; the command exits with status 130): queued cases are cancelled,
+running workers terminated, every finished record kept, and ``results.csv`` written with the
+unfinished cases as rows of status ``pending`` (so the table always has one row per case). If the
+sweep's process is killed outright, its workers notice and exit within a second. A second sweep
+started on a folder while one runs there is refused at once (an OS lock on ``sweep.lock``, freed
+when the process holding it dies, however it dies: :class:`SweepBusy`). Repeated cases run once.
+A record that is damaged or not of its case (non-finite outputs, other inputs, unknown status) is
+computed again, with a warning naming it, and so is a damaged cached modal model. A spec of more
+than :data:`MAX_CASES` cases is refused from its grid sizes before anything is built (about 1 kB
+per case in memory and in ``sweep.json``; ``max_cases`` / ``--max-cases`` raises the limit).
+
 **Parallel.** Cases run in chunks on a process pool of the local cores (``workers``), or on a
 Dask distributed cluster (``scheduler``: an address, or ``"local"`` for a LocalCluster); the
 results are identical, each case being computed by the same code from the same inputs.
@@ -32,12 +44,12 @@ inputs), :mod:`.store` (the sweep folder: manifest, records, modal cache, table)
 (:func:`run_sweep`).
 """
 
-from .cases import OUTPUTS, PARAMETERS, STRUCTURAL, case_id, expand, flight_inputs, load_spec, modal_model_for, \
-    paper_study, scaled_model
-from .driver import SweepSummary, run_sweep
+from .cases import MAX_CASES, OUTPUTS, PARAMETERS, STRUCTURAL, case_id, expand, flight_inputs, load_spec, \
+    modal_model_for, paper_study, scaled_model
+from .driver import SweepInterrupted, SweepSummary, run_sweep
 from .executors import run_case, run_chunk
-from .store import FORMAT, read_record, write_record, write_table
+from .store import FORMAT, SweepBusy, read_record, write_record, write_table
 
-__all__ = ["FORMAT", "OUTPUTS", "PARAMETERS", "STRUCTURAL", "SweepSummary", "case_id", "expand", "flight_inputs",
-           "load_spec", "modal_model_for", "paper_study", "read_record", "run_case", "run_chunk", "run_sweep",
-           "scaled_model", "write_record", "write_table"]
+__all__ = ["FORMAT", "MAX_CASES", "OUTPUTS", "PARAMETERS", "STRUCTURAL", "SweepBusy", "SweepInterrupted",
+           "SweepSummary", "case_id", "expand", "flight_inputs", "load_spec", "modal_model_for", "paper_study",
+           "read_record", "run_case", "run_chunk", "run_sweep", "scaled_model", "write_record", "write_table"]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 from pathlib import Path
@@ -14,6 +15,14 @@ from flapwing import meshes
 from flapwing.modal.material import PAPER_WING
 
 from ..config import OPTIONS, FlightConfig, problems
+
+log = logging.getLogger(__package__)
+
+#: The most cases :func:`expand` builds unless told otherwise (``max_cases``, ``--max-cases``): a
+#: case is about 1 kB in memory (its parameter dict) and again in ``sweep.json`` (the canonical
+#: case list), so a million cases is about 1 GB of each; a bigger grid is more often a typo (a
+#: step of 1e-3 for 1e-1) than a plan, and is refused, before anything is allocated, naming its size.
+MAX_CASES = 1_000_000
 
 
 def _positive(v):
@@ -40,8 +49,14 @@ WING: dict[str, tuple] = {
 PARAMETERS: dict[str, object] = {"model": OPTIONS["model"].default, **{k: v[0] for k, v in WING.items()},
                                  **{k: f.default for k, f in OPTIONS.items() if k != "model"}}
 STRUCTURAL = ("mesh", "modulus", "density", "thickness", "poisson")
-OUTPUTS = ("tip_te_peak_deflection_m", "root_te_peak_deflection_m", "mean_lift_n", "mean_power_w",
-           "wingbeats_run", "converged", "f1_hz_model", "mass_kg_model")
+#: What a case's record and results.csv hold: the flight summary's values (FLIGHT_OUTPUTS) and the
+#: scaled wing's f1 and mass. REQUIRED_OUTPUTS: those every valid record has (the records of
+#: version 0.1 lack the wing-wide peak and the station positions and stay valid).
+FLIGHT_OUTPUTS = ("tip_te_peak_deflection_m", "root_te_peak_deflection_m", "mean_lift_n", "mean_power_w",
+                  "wingbeats_run", "converged", "peak_deflection_m", "peak_deflection_x_m", "peak_deflection_y_m",
+                  "peak_deflection_time_s", "root_station_y_m", "tip_station_y_m")
+OUTPUTS = FLIGHT_OUTPUTS[:6] + ("f1_hz_model", "mass_kg_model") + FLIGHT_OUTPUTS[6:]
+REQUIRED_OUTPUTS = OUTPUTS[:8]
 
 
 def paper_study() -> dict:
@@ -49,24 +64,63 @@ def paper_study() -> dict:
     return {"grid": {"f1_hz": {"start": 30.0, "stop": 100.0, "step": 0.1}, "mass_mg": [40.0, 60.0, 80.0]}}
 
 
-def _values(name: str, spec) -> list:
+def _count(name: str, spec) -> float:
+    """How many values a grid entry has (``math.inf`` for a range too fine to count), checking its
+    form; nothing is allocated."""
     if isinstance(spec, dict):
         if set(spec) != {"start", "stop", "step"}:
             raise ValueError(f"grid entry {name!r}: a range needs exactly 'start', 'stop', 'step', got {sorted(spec)}")
         start, stop, step = (spec[k] for k in ("start", "stop", "step"))
         if not all(_finite(v) for v in (start, stop, step)) or step <= 0 or stop < start:
             raise ValueError(f"grid entry {name!r}: need finite start <= stop and step > 0, got {spec}")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        return [round(start + i * step, 12) for i in range(n)]
+        quotient = (stop - start) / step  # inf for a step of 1e-300
+        return math.floor(quotient + 1e-9) + 1 if math.isfinite(quotient) else math.inf
     if isinstance(spec, (list, tuple)):
         if not spec:
             raise ValueError(f"grid entry {name!r} is an empty list")
-        return list(spec)
+        return len(spec)
     raise ValueError(f"grid entry {name!r} must be a list of values or a {{start, stop, step}} range, got {spec!r}")
 
 
-def expand(spec: dict) -> list[dict]:
-    """All cases of a sweep spec, each a complete parameter dict; checks names and ranges first."""
+def _values(name: str, spec) -> list:
+    if isinstance(spec, dict):
+        start, step = spec["start"], spec["step"]
+        return [round(start + i * step, 12) for i in range(_count(name, spec))]
+    return list(spec)
+
+
+def _size(n: float) -> str:
+    if not math.isfinite(n):
+        return "more than 1e308"
+    return f"{n:,}" if n < 1e15 else f"about {float(n):.3g}"
+
+
+def _dedup_key(case: dict) -> str:
+    """Equal values give equal keys (40 and 40.0 alike), whatever the key order."""
+    return json.dumps({k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                       for k, v in case.items()}, sort_keys=True)
+
+
+def unique_cases(cases: list[dict]) -> list[dict]:
+    """``cases`` without repeats (equal parameter values), the first of each kept, in order."""
+    seen: set[str] = set()
+    out = []
+    for c in cases:
+        key = _dedup_key(c)
+        if key not in seen:
+            seen.add(key)
+            out.append(c)
+    return out
+
+
+def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
+    """All cases of a sweep spec, each a complete parameter dict; checks names and ranges first.
+
+    Repeated cases (a value listed twice in a grid, a ``cases`` entry equal to a grid case) are
+    run once: the first is kept, and the number dropped is logged. A spec of more than
+    ``max_cases`` cases (:data:`MAX_CASES`, about 1 kB each in memory and in ``sweep.json``) is
+    refused from the grid sizes, before any case is built; raise ``max_cases`` to allow it.
+    """
     if not isinstance(spec, dict):
         raise ValueError(f"a sweep spec must be a mapping with 'base', 'grid' and/or 'cases', got {type(spec).__name__}")
     unknown_keys = set(spec) - {"base", "grid", "cases", "name"}
@@ -81,6 +135,16 @@ def expand(spec: dict) -> list[dict]:
         unknown = sorted(set(names) - set(PARAMETERS))
         if unknown:
             raise ValueError(f"unknown parameter names in {where}: {unknown}; known: {sorted(PARAMETERS)}")
+    if not isinstance(max_cases, int) or isinstance(max_cases, bool) or max_cases < 1:
+        raise ValueError(f"max_cases must be a positive integer, got {max_cases!r}")
+    counts = {n: _count(n, grid[n]) for n in grid}
+    total = math.prod(counts.values()) + len(extra) if grid else len(extra)  # exact ints, or inf
+    if total > max_cases:
+        biggest = max(counts, key=counts.get)  # there is a grid: len(extra) alone is a list in memory
+        raise ValueError(f"the sweep has {_size(total)} cases, more than the limit of {max_cases:,} (each case takes "
+                         f"about 1 kB in memory and in sweep.json); the largest grid entry is {biggest!r} with "
+                         f"{_size(counts[biggest])} values; check the grid, or raise the limit with --max-cases N "
+                         "(max_cases=N)")
     defaults = dict(PARAMETERS)
     cases = []
     if grid:
@@ -90,6 +154,11 @@ def expand(spec: dict) -> list[dict]:
     cases += [{**defaults, **base, **c} for c in extra]
     if not cases:
         raise ValueError("the sweep has no cases: give a non-empty 'grid' or 'cases'")
+    n_given = len(cases)
+    cases = unique_cases(cases)
+    if len(cases) < n_given:
+        log.warning("%d repeated case(s) dropped (equal parameter values, the first kept); %d cases remain",
+                    n_given - len(cases), len(cases))
     bad = []
     for i, case in enumerate(cases):
         wrong = [(n, v, WING[n][2]) for n, v in case.items() if n in WING and not WING[n][1](v)] + problems(case)
@@ -113,7 +182,8 @@ def _short(case: dict) -> str:
 #: Parameters added after version 0.1.0 (with the run configuration): left out of a case's id while
 #: they hold their defaults, so that the ids, and the sweep folders, of 0.1.0 stay valid.
 ADDED_AFTER_0_1 = ("roll_offset_deg", "pitch_offset_deg", "yaw_offset_deg", "kinematics", "theta", "angle_reference",
-                   "wingbeats", "max_wingbeats")
+                   "wingbeats", "max_wingbeats", "max_memory_gb", "chordwise_panels", "spanwise_panels", "core_radius",
+                   "wake_length", "freestream_speed", "freestream_azimuth_deg", "freestream_elevation_deg")
 
 
 def case_id(case: dict) -> str:
@@ -130,7 +200,9 @@ def load_spec(path: str | os.PathLike) -> dict:
     """Read a sweep spec from TOML (``.toml``) or JSON."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"cannot read sweep spec {str(path)!r}: not UTF-8 text") from None
     except OSError as exc:
         raise ValueError(f"cannot read sweep spec {str(path)!r}: {exc}") from None
     try:
@@ -139,6 +211,8 @@ def load_spec(path: str | os.PathLike) -> dict:
 
             return tomllib.loads(text)
         return json.loads(text)
+    except RecursionError:
+        raise ValueError(f"malformed sweep spec {str(path)!r}: nested too deeply") from None
     except ValueError as exc:
         raise ValueError(f"malformed sweep spec {str(path)!r}: {exc}") from None
 

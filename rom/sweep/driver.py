@@ -1,18 +1,66 @@
-"""The sweep driver: expand the spec, skip finished cases, run the rest, write the table."""
+"""The sweep driver: lock the folder, expand the spec, skip finished cases, run the rest, write
+the table; stop cleanly on Ctrl-C or SIGTERM."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cases import _structural_key, case_id, expand
+from .cases import MAX_CASES, _structural_key, case_id, expand
 from .executors import _run_dask, _run_local, run_chunk
-from .store import _base_models, _prepare_folder, read_record, write_table
+from .store import _base_models, _folder_lock, _prepare_folder, pending_record, read_records, write_table
 
 log = logging.getLogger(__package__)  # "flapwing.rom.sweep", the logger name before the split
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C (SIGINT) or SIGTERM, after its finished cases were kept and its
+    table written; ``str()`` is the one line to show. A KeyboardInterrupt, so that code that
+    does not know sweeps still treats it as the user's interrupt (exit status 130)."""
+
+    def __init__(self, message: str, done: int = 0, cases: int = 0, folder: str = ""):
+        super().__init__(message)  # args == (message,): copies and pickles rebuild it from that
+        self.done, self.cases, self.folder = done, cases, folder
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+@contextlib.contextmanager
+def _interrupts():
+    """While a sweep runs: SIGTERM raises KeyboardInterrupt, as Ctrl-C does, and only the first
+    of either does (a second Ctrl-C must not break the clean-up); the previous handlers come back
+    after. Signal handlers belong to the main thread: elsewhere nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stopping = []
+
+    def interrupt(signum, frame):
+        if not stopping:
+            stopping.append(signum)
+            raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    # Ctrl-C only where Python's default handler is in place (not where it is ignored, as for
+    # `nohup cmd &`, nor over the application's own); SIGTERM unless it is ignored (or not Python's)
+    previous = {}
+    for sig, takes_over in ((signal.SIGINT, lambda h: h is signal.default_int_handler),
+                            (signal.SIGTERM, lambda h: h is not None and h is not signal.SIG_IGN)):
+        old = signal.getsignal(sig)
+        if takes_over(old):
+            previous[sig] = old
+            signal.signal(sig, interrupt)
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 @dataclass(frozen=True)
@@ -33,41 +81,72 @@ class SweepSummary:
 
 
 def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = None, scheduler: str | None = None,
-              progress: bool | None = None) -> SweepSummary:
+              progress: bool | None = None, max_cases: int = MAX_CASES) -> SweepSummary:
     """Run (or resume) a sweep into ``folder``; see :mod:`flapwing.rom.sweep`.
 
     workers : local processes (default: the machine's cores; 1 runs in this process).
     scheduler : a Dask scheduler address, or ``"local"`` for a LocalCluster; overrides workers.
     progress : a tqdm bar (default: only on a terminal).
+    max_cases : refuse a spec of more cases than this (:data:`~.cases.MAX_CASES`, see :func:`expand`).
+
+    Raises ValueError for a bad spec or a folder of another sweep, :class:`~.store.SweepBusy`
+    (an OSError) when another process is running a sweep in ``folder``, and
+    :class:`SweepInterrupted` on Ctrl-C or SIGTERM: queued cases are cancelled, running workers
+    terminated, every finished record kept and ``results.csv`` written with the unfinished cases
+    as ``pending`` rows; running it again resumes.
     """
     t0 = time.perf_counter()
-    cases = expand(spec)
+    cases = expand(spec, max_cases=max_cases)
     folder = Path(folder)
-    _prepare_folder(folder, cases)
     ids = [case_id(c) for c in cases]
-    done = {i: r for i in ids if (r := read_record(folder / "cases" / f"{i}.json", i)) is not None}
-    todo = [c for c, i in zip(cases, ids) if i not in done]
-    skipped = len(done)
-    log.info("%d cases, %d already done, %d to run", len(cases), len(done), len(todo))
-    if todo:
-        models = _base_models(folder, todo)
-        workers = workers or os.cpu_count() or 1
-        # the first case of each wing runs here: it samples the mode shapes at the blade and panel
-        # points once, and the workers receive those samples with the model (identical results
-        # whichever process or cluster runs a case)
-        first = {}
-        for c in todo:
-            first.setdefault(_structural_key(c), c)
-        for key, c in first.items():
-            done.update({r["id"]: r for r in run_chunk(models[key], [c], str(folder))})
-        todo = [c for c in todo if case_id(c) not in done]
-    if todo:
-        if scheduler is not None:
-            new = _run_dask(models, todo, folder, scheduler, progress)
-        else:
-            new = _run_local(models, todo, folder, workers, progress)
-        done.update({r["id"]: r for r in new})
-    table = write_table(folder, [done[i] for i in ids])
+    done: dict[str, dict] = {}
+    prepared = False
+    with _interrupts(), _folder_lock(folder):
+        try:
+            _prepare_folder(folder, cases, ids)
+            prepared = True
+            done = read_records(folder, cases, ids)
+            skipped = len(done)
+            todo = [c for c, i in zip(cases, ids) if i not in done]
+            log.info("%d cases, %d already done, %d to run", len(cases), len(done), len(todo))
+            if todo:
+                models = _base_models(folder, todo)
+                workers = workers or os.cpu_count() or 1
+                # the first case of each wing runs here: it samples the mode shapes at the blade and
+                # panel points once, and the workers receive those samples with the model (identical
+                # results whichever process or cluster runs a case)
+                first = {}
+                for c in todo:
+                    first.setdefault(_structural_key(c), c)
+                for key, c in first.items():
+                    done.update({r["id"]: r for r in run_chunk(models[key], [c], str(folder))})
+                todo = [c for c in todo if case_id(c) not in done]
+            if todo:
+                if scheduler is not None:
+                    new = _run_dask(models, todo, folder, scheduler, progress)
+                else:
+                    new = _run_local(models, todo, folder, workers, progress)
+                done.update({r["id"]: r for r in new})
+            table = write_table(folder, [done[i] for i in ids])
+        except KeyboardInterrupt as exc:
+            raise _interrupted(exc, folder, cases, ids, done, prepared) from None
     failed = sum(1 for i in ids if done[i]["status"] == "failed")
     return SweepSummary(len(cases), len(cases) - failed, failed, skipped,
                         time.perf_counter() - t0, str(table), str(folder))
+
+
+def _interrupted(exc: KeyboardInterrupt, folder: Path, cases: list[dict], ids: list[str], done: dict,
+                 prepared: bool) -> SweepInterrupted:
+    """Keep what is done (the records workers wrote since their chunk began are on disk, not in
+    ``done``), write the table with the rest pending, and say how to go on."""
+    if isinstance(exc, SweepInterrupted):
+        return exc
+    n_done = 0
+    if prepared:
+        done = {**done, **read_records(folder, cases, ids, skip=done)}
+        n_done = len(done)
+        write_table(folder, [done.get(i) or pending_record(c, i) for c, i in zip(cases, ids)])
+    how = "stopped by SIGTERM" if exc.args == ("SIGTERM",) else "interrupted"
+    where = f"{folder / 'results.csv'} has them" if prepared else "nothing written yet"
+    return SweepInterrupted(f"sweep {how}: {n_done} of {len(cases)} cases done ({where}); "
+                            "run the same command again to resume", n_done, len(cases), str(folder))

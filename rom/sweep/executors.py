@@ -1,14 +1,21 @@
 """Running cases: one case (:func:`run_case`), a chunk of cases on a worker (:func:`run_chunk`),
-and the two executors of a sweep's chunks, a local process pool and a Dask cluster."""
+and the two executors of a sweep's chunks, a local process pool and a Dask cluster.
+
+The pool's workers hold nothing that matters (each finished case is already on disk), so an
+interrupted sweep terminates them, and each worker exits by itself within a second of the sweep's
+process dying, even when killed (SIGKILL): no orphan keeps computing, or keeps the fork server
+and the resource tracker alive (they exit once no worker is left)."""
 
 from __future__ import annotations
 
 import math
 import os
+import signal
+import threading
 import time
 from pathlib import Path
 
-from .cases import OUTPUTS, _structural_key, case_id, flight_config, scaled_model
+from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .store import FORMAT, write_record
 
 
@@ -21,8 +28,12 @@ def run_case(base, case: dict) -> dict:
     try:
         model = scaled_model(base, case)
         s = flight_config(case).fly(model).summary()
-        record.update(status="ok", error="", **{k: s[k] for k in OUTPUTS[:6]},
-                      f1_hz_model=float(model.frequencies_hz[0]), mass_kg_model=float(model.mass))
+        outputs = {**{k: s[k] for k in FLIGHT_OUTPUTS},
+                   "f1_hz_model": float(model.frequencies_hz[0]), "mass_kg_model": float(model.mass)}
+        bad = [k for k, v in outputs.items() if not math.isfinite(v)]
+        if bad:  # an ok record has finite outputs: a record that has not is taken as damaged
+            raise FloatingPointError(f"non-finite outputs: {', '.join(bad)}")
+        record.update(status="ok", error="", **outputs)
     except (DivergenceError, ValueError, FloatingPointError) as exc:
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     record["seconds"] = time.perf_counter() - t0
@@ -32,7 +43,18 @@ def run_case(base, case: dict) -> dict:
 _WORKER_MODELS: dict = {}
 
 
-def _alive(pid: int | None) -> bool:
+def _start_time(pid: int) -> str | None:
+    """The start time of process ``pid`` (Linux ``/proc``; None elsewhere, or when it is gone or a
+    zombie): with the pid, an identity that a recycled pid does not share."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()  # after "(comm)", which may hold spaces
+    except OSError:
+        return None
+    return None if fields[0] in "ZX" else fields[19]
+
+
+def _alive(pid: int | None, start_time: str | None = None) -> bool:
     if pid is None:
         return True
     try:
@@ -40,8 +62,36 @@ def _alive(pid: int | None) -> bool:
     except ProcessLookupError:
         return False
     except PermissionError:
-        return True
+        pass
+    if start_time is not None:  # a zombie (killed, not yet reaped) or a new process with its pid
+        return _start_time(pid) == start_time
     return True
+
+
+def _watch_parent(pid: int, start_time: str | None, period: float) -> None:
+    while _alive(pid, start_time):
+        time.sleep(period)
+    os._exit(1)  # nothing to save: every finished case is on disk already
+
+
+def _worker_init(parent: int, parent_start: str | None, period: float = 0.25) -> None:
+    """Pool worker set-up: Ctrl-C goes to the whole process group, and the sweep's process stops
+    the pool itself (a worker hit by it would print a traceback and break the pool); a daemon
+    thread exits this worker as soon as the sweep's process has died (a fork server's child cannot
+    use the parent-death signal: its parent is the fork server, which outlives the sweep while
+    any worker holds its pipe)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:  # numba takes "forkserver" for "fork" and guards its thread start-up with a named semaphore,
+        # which a terminated worker leaks (a resource-tracker warning): this process never forks,
+        # so its threads need numba's no-op guard, as under "spawn"
+        from numba.np.ufunc import parallel
+
+        if parallel._backend_init_process_lock is None:
+            parallel._backend_init_process_lock = parallel._nop()
+    except (ImportError, AttributeError):
+        pass
+    threading.Thread(target=_watch_parent, args=(parent, parent_start, period), daemon=True,
+                     name="flapwing-sweep-watchdog").start()
 
 
 def run_chunk(base, cases: list[dict], folder: str | None, threads: int | None = None,
@@ -105,14 +155,35 @@ def _run_local(models, todo, folder: Path, workers: int, progress) -> list[dict]
         else:
             ctx = mp.get_context("spawn")
         threads = max(1, (os.cpu_count() or 1) // workers)
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = [pool.submit(run_chunk, models[key], chunk, str(folder), threads, os.getpid())
-                       for key, chunk in chunks]
+        me = os.getpid()
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                   initargs=(me, _start_time(me)))
+        try:
+            futures = [pool.submit(run_chunk, models[key], chunk, str(folder), threads, me) for key, chunk in chunks]
             for f in as_completed(futures):
                 records = f.result()
                 out += records
                 bar.update(len(records))
+        except BaseException:  # an interrupt (or a failure): queued chunks never start, running ones stop
+            _stop_pool(pool)
+            raise
+        pool.shutdown()
     return out
+
+
+def _stop_pool(pool, grace: float = 2.0) -> None:
+    """Cancel the queued chunks and end the pool's processes now (SIGTERM, then SIGKILL after
+    ``grace`` seconds); their finished cases are on disk, a case cut short is simply not."""
+    processes = list((pool._processes or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.terminate()
+    deadline = time.monotonic() + grace
+    for p in processes:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def _run_dask(models, todo, folder: Path, scheduler: str, progress) -> list[dict]:
@@ -126,13 +197,17 @@ def _run_dask(models, todo, folder: Path, scheduler: str, progress) -> list[dict
         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
         futures = [client.submit(run_chunk, models[key], chunk, None, 1, pure=False)
                    for key, chunk in _chunks(todo, n_workers * 8)]
-        with _bar(len(todo), progress) as bar:
-            for f in as_completed(futures):
-                records = f.result()
-                for r in records:  # persisted here: the cluster need not share this file system
-                    write_record(folder, r)
-                out += records
-                bar.update(len(records))
+        try:
+            with _bar(len(todo), progress) as bar:
+                for f in as_completed(futures):
+                    records = f.result()
+                    for r in records:  # persisted here: the cluster need not share this file system
+                        write_record(folder, r)
+                    out += records
+                    bar.update(len(records))
+        except BaseException:  # an interrupt: nothing left running or queued on the cluster
+            client.cancel(futures)
+            raise
     finally:
         client.close()
         if cluster is not None:

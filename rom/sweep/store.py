@@ -1,40 +1,109 @@
-"""The result store of a sweep folder: its manifest (``sweep.json``), one record per case
-(``cases/<id>.json``, written atomically), the modal-model cache (``modal/``) and the table
-(``results.csv``)."""
+"""The result store of a sweep folder: its manifest (``sweep.json``), its lock (``sweep.lock``),
+one record per case (``cases/<id>.json``, written atomically), the modal-model cache (``modal/``)
+and the table (``results.csv``)."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import json
+import logging
+import math
 import os
+import time
 from pathlib import Path
 
-from .cases import OUTPUTS, PARAMETERS, _structural_key, case_id, modal_model_for
+from .cases import OUTPUTS, PARAMETERS, REQUIRED_OUTPUTS, _structural_key, case_id, modal_model_for, unique_cases
 
 FORMAT = "flapwing-sweep"
+LOCK = "sweep.lock"
+STATUSES = ("ok", "failed")
+
+log = logging.getLogger(__package__)
 
 
-def _prepare_folder(folder: Path, cases: list[dict]) -> None:
-    ids = [case_id(c) for c in cases]
-    manifest = {"format": FORMAT, "cases": len(cases), "ids_sha1": hashlib.sha1("".join(ids).encode()).hexdigest()}
+class SweepBusy(OSError):
+    """Another process is running a sweep in this folder (it holds the folder's lock)."""
+
+
+def _check_empty_or_sweep(folder: Path) -> None:
+    if folder.exists() and not (folder / "sweep.json").exists() and any(p.name != LOCK for p in folder.iterdir()):
+        raise ValueError(f"output folder {folder} is not empty and holds no sweep; use another folder")
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path):
+    """Hold an exclusive OS lock (``flock``) on ``folder/sweep.lock`` for the whole sweep, or raise
+    :class:`SweepBusy` at once naming the holder's pid. The kernel releases the lock when this
+    process dies, however it dies, so a killed sweep leaves no stale lock. The file is kept (it
+    holds the last holder's pid): deleting a lock file races with the next process opening it."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
+    _check_empty_or_sweep(folder)  # refused before a lock file is left in someone's folder
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepBusy(f"another sweep is running in {folder} (pid {_holder(fd)})") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _holder(fd: int) -> str:
+    """The pid written in a lock file by its holder (which writes it just after taking the lock)."""
+    deadline = time.monotonic() + 2.0
+    while True:
+        text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+        if text.isdigit() or time.monotonic() > deadline:
+            return text or "unknown"
+        time.sleep(0.01)
+
+
+def _ids_sha1(ids: list[str]) -> str:
+    return hashlib.sha1("".join(ids).encode()).hexdigest()
+
+
+def _prepare_folder(folder: Path, cases: list[dict], ids: list[str] | None = None) -> None:
+    ids = [case_id(c) for c in cases] if ids is None else ids
+    manifest = {"format": FORMAT, "cases": len(cases), "ids_sha1": _ids_sha1(ids)}
     path = folder / "sweep.json"
     if path.exists():
         try:
             old = json.loads(path.read_text())
         except ValueError:
-            raise ValueError(f"{path} exists but is not a sweep manifest; use another output folder") from None
-        if old.get("format") != FORMAT or old.get("ids_sha1") != manifest["ids_sha1"]:
+            old = None
+        if not isinstance(old, dict):
+            raise ValueError(f"{path} exists but is not a sweep manifest; use another output folder")
+        if old.get("format") != FORMAT or (
+                old.get("ids_sha1") != manifest["ids_sha1"] and not _same_without_repeats(old, manifest)):
             raise ValueError(f"output folder {folder} holds a different sweep ({old.get('cases')} cases); "
                              "use another folder or remove it")
-    elif folder.exists() and any(folder.iterdir()):
-        raise ValueError(f"output folder {folder} is not empty and holds no sweep; use another folder")
+    else:
+        _check_empty_or_sweep(folder)
     (folder / "cases").mkdir(parents=True, exist_ok=True)
     (folder / "modal").mkdir(exist_ok=True)
     if not path.exists():
         tmp = path.with_suffix(".tmp")
         tmp.write_text(json.dumps({**manifest, "inputs": cases}))
         os.replace(tmp, path)
+
+
+def _same_without_repeats(old: dict, manifest: dict) -> bool:
+    """A folder written before repeated cases were dropped: the same sweep once its repeats go."""
+    inputs = old.get("inputs")
+    if not isinstance(inputs, list) or not all(isinstance(c, dict) for c in inputs):
+        return False
+    unique = unique_cases(inputs)
+    return len(unique) < len(inputs) and _ids_sha1([case_id(c) for c in unique]) == manifest["ids_sha1"]
 
 
 def write_record(folder: Path, record: dict) -> None:
@@ -45,30 +114,93 @@ def write_record(folder: Path, record: dict) -> None:
     os.replace(tmp, path)
 
 
-def read_record(path: Path, expected_id: str) -> dict | None:
-    """A finished record, or None when it is missing, partial or corrupt."""
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def record_problem(record, expected_id: str, case: dict | None = None) -> str | None:
+    """Why ``record`` is not a valid finished record of case ``expected_id`` (and of ``case`` when
+    given), or None when it is: the format, its id, inputs whose id is that id, a known status,
+    finite outputs when ok, an error message when failed."""
+    if not isinstance(record, dict) or record.get("format") != FORMAT:
+        return "not a sweep record"
+    if record.get("id") != expected_id:
+        return f"its id is {record.get('id')!r}"
+    inputs = record.get("inputs")
+    if not isinstance(inputs, dict) or set(inputs) - set(PARAMETERS):
+        return "its inputs are not a case"
     try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
+        got = case_id(inputs)
+    except (TypeError, ValueError):
+        return "its inputs are not a case"
+    if got != expected_id or (case is not None and got != case_id(case)):
+        return "its inputs are not those of the case"
+    if record.get("status") not in STATUSES:
+        return f"unknown status {record.get('status')!r}"
+    if record["status"] == "ok":
+        bad = [k for k in REQUIRED_OUTPUTS if not _number(record.get(k))]
+        if bad:
+            return f"outputs missing or not finite: {', '.join(bad)}"
+    elif not isinstance(record.get("error"), str):
+        return "a failed record without its error"
+    if not _number(record.get("seconds")):
+        return "no run time"
+    return None
+
+
+def read_record(path: Path, expected_id: str, case: dict | None = None) -> dict | None:
+    """The finished record of case ``expected_id`` (of ``case`` when given), or None when it is
+    missing, partial, corrupt or invalid (:func:`record_problem`; logged as a warning naming it):
+    such a case runs again. The inputs of the record returned are ``case`` itself when given
+    (equal by id: a record written before newer parameters existed lacks their defaults)."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
         return None
-    if not isinstance(record, dict) or record.get("format") != FORMAT or record.get("id") != expected_id \
-            or record.get("status") not in ("ok", "failed"):
+    except OSError as exc:
+        log.warning("%s cannot be read (%s); the case runs again", path, exc)
         return None
-    if record["status"] == "ok" and not all(isinstance(record.get(k), (int, float)) for k in OUTPUTS[:4]):
+    try:
+        record = json.loads(text)
+    except ValueError:
+        log.warning("%s is truncated or corrupt; the case runs again", path)
         return None
+    problem = record_problem(record, expected_id, case)
+    if problem is not None:
+        log.warning("%s is not a valid record (%s); the case runs again", path, problem)
+        return None
+    if case is not None:
+        record["inputs"] = case
     return record
 
 
-def _base_models(folder: Path, cases: list[dict]) -> dict:
-    """One modal model per wing, from the folder's cache or a fresh FE solve."""
-    from flapwing import modal
+def read_records(folder: Path, cases: list[dict], ids: list[str], skip=()) -> dict[str, dict]:
+    """The valid finished records in ``folder/cases`` of the given cases, by id, except ids in
+    ``skip``; one listing of the folder, then only the files present are read."""
+    try:
+        present = set(os.listdir(folder / "cases"))
+    except FileNotFoundError:
+        return {}
+    out = {}
+    for c, i in zip(cases, ids):
+        if i not in skip and f"{i}.json" in present:
+            r = read_record(folder / "cases" / f"{i}.json", i, c)
+            if r is not None:
+                out[i] = r
+    return out
 
+
+def _base_models(folder: Path, cases: list[dict]) -> dict:
+    """One modal model per wing, from the folder's cache (unless damaged) or a fresh FE solve."""
     models = {}
     n_modes = max(c["retain"] for c in cases)
-    for key in sorted({_structural_key(c) for c in cases}):
-        case = next(c for c in cases if _structural_key(c) == key)
+    first: dict[str, dict] = {}
+    for c in cases:
+        first.setdefault(_structural_key(c), c)
+    for key in sorted(first):
+        case = first[key]
         path = folder / "modal" / f"{key}_{n_modes}.npz"
-        model = modal.load(path) if path.exists() else None
+        model = _cached_model(path, case, n_modes) if path.exists() else None
         if model is None:
             model = modal_model_for(case, n_modes)
             model.save(path)
@@ -77,17 +209,49 @@ def _base_models(folder: Path, cases: list[dict]) -> dict:
     return models
 
 
+def _cached_model(path: Path, case: dict, n_modes: int):
+    """The cached modal model at ``path``, or None (logged) when it is damaged or not this wing's:
+    it is then solved again, rather than blocking every resume."""
+    from flapwing import modal
+
+    try:
+        model = modal.load(path)
+        material = model.material
+        problem = None if model.n_modes >= n_modes else f"{model.n_modes} modes, {n_modes} needed"
+        if problem is None and not all(math.isfinite(v) for v in (*model.frequencies_hz, model.mass)):
+            problem = "non-finite frequencies or mass"
+        if problem is None and (not math.isclose(material.youngs_modulus, case["modulus"], rel_tol=1e-12)
+                                or not math.isclose(material.poisson_ratio, case["poisson"], rel_tol=1e-12,
+                                                    abs_tol=1e-15)):
+            problem = "another wing's material"
+    except Exception as exc:  # a damaged file fails anywhere in numpy, zipfile or the model's checks
+        problem = f"{type(exc).__name__}: {exc}"
+    if problem is not None:
+        log.warning("cached modal model %s is unusable (%s); solving it again", path, problem)
+        return None
+    return model
+
+
+def pending_record(case: dict, cid: str | None = None) -> dict:
+    """The table row of a case not run yet (an interrupted sweep): status ``pending``, no outputs."""
+    return {"id": case_id(case) if cid is None else cid, "inputs": case, "status": "pending", "error": "",
+            "seconds": None}
+
+
 def write_table(folder: Path, records: list[dict]) -> Path:
-    """``results.csv``: one row per case (inputs, outputs, status, error); pandas.read_csv reads it."""
+    """``results.csv``: one row per case (inputs, outputs, status, error, seconds); pandas.read_csv
+    reads it. The status is ``ok``, ``failed``, or ``pending`` for a case an interrupted sweep has
+    not run (its outputs and seconds empty). Written atomically (temporary file, then rename)."""
     path = folder / "results.csv"
     names = list(PARAMETERS)
-    tmp = path.with_suffix(".tmp")
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
     with open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["case_id", *names, *OUTPUTS, "status", "error", "seconds"])
         for r in records:
             inputs = r["inputs"]
-            w.writerow([r["id"], *("" if inputs[n] is None else inputs[n] for n in names),
-                        *(r.get(k, "") for k in OUTPUTS), r["status"], r["error"], f"{r['seconds']:.6f}"])
+            seconds = "" if r.get("seconds") is None else f"{r['seconds']:.6f}"
+            w.writerow([r["id"], *("" if inputs.get(n) is None else inputs[n] for n in names),
+                        *(r.get(k, "") for k in OUTPUTS), r["status"], r.get("error", ""), seconds])
     os.replace(tmp, path)
     return path
