@@ -1,14 +1,20 @@
 """The modal stage's commands of ``flapwing``: ``mesh`` and ``modes`` (the parser is :mod:`rom.cli`).
 
-Every command validates its input before any long computation and exits with status 2 and a
-one-line ``flapwing: error: ...`` message on bad input. With ``--json`` a command prints exactly
-one JSON object on stdout; logs go to stderr.
+Every command validates its input (and its outputs: an existing file is refused unless
+``--overwrite``) before any long computation and exits with status 2 and a one-line
+``flapwing: error: ...`` message on bad input. With ``--json`` a command prints exactly one JSON
+object on stdout; logs go to stderr. The output helpers here (:func:`output_folder`,
+:func:`staged_files`) serve ``fly`` and ``run`` too.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +22,6 @@ import numpy as np
 from .material import PAPER_WING
 
 log = logging.getLogger("flapwing")
-
 
 
 def _number(text: str, positive: bool) -> float:
@@ -48,26 +53,128 @@ def positive_int(text: str) -> int:
     return v
 
 
+# ------------------------------------------------------------------------------------------ output files
+# Results are never mixed or misleading: an existing output is refused unless --overwrite is given,
+# and every output is written under a temporary name next to its target (same file system) and moved
+# into place only once complete, so a failure leaves nothing behind and does not touch the target.
+
+def add_overwrite_option(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--overwrite", action="store_true",
+                   help=f"replace an existing {what} (default: refuse to write over it)")
+
+
+def check_new_file(path: str, overwrite: bool, option: str) -> Path:
+    """The output file ``path`` of ``option``: refused if it is a folder, or exists and not ``overwrite``."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{option} {path!r} is a folder; give a file name")
+    if (p.exists() or p.is_symlink()) and not overwrite:
+        raise ValueError(f"{option} {path!r} exists; give --overwrite to replace it")
+    return p
+
+
+@contextlib.contextmanager
+def staged_files(targets: dict[str, Path]):
+    """Yield temporary paths (same suffix) next to each target; move them all into place when the block
+    succeeds, delete them when it fails."""
+    temps: dict[str, Path] = {}
+    try:
+        for key, target in targets.items():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+            os.close(fd)
+            temps[key] = Path(tmp)
+        yield {key: str(tmp) for key, tmp in temps.items()}
+        for key, target in targets.items():
+            os.replace(temps[key], target)
+    finally:
+        for tmp in temps.values():
+            tmp.unlink(missing_ok=True)
+
+
+def check_output_folder(path: str, overwrite: bool) -> Path:
+    """The output folder ``path`` (``-o``): refused if it is a file, holds the current folder, or is a
+    non-empty folder and not ``overwrite``."""
+    out = Path(path)
+    if (out.exists() or out.is_symlink()) and not out.is_dir():
+        raise ValueError(f"-o {path!r} exists and is not a folder")
+    here, resolved = Path.cwd().resolve(), out.resolve()
+    if resolved == here or resolved in here.parents:
+        raise ValueError(f"-o {path!r} is the current folder or holds it; give a new folder name")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise ValueError(f"output folder {path!r} exists and is not empty; give --overwrite to replace it "
+                         "(the whole folder)")
+    return out
+
+
+def refuse_inputs_inside(out: Path, **inputs) -> None:
+    """With --overwrite the old folder goes: refuse when an input file (option -> path) lies in it."""
+    if not out.is_dir():
+        return
+    root = out.resolve()
+    for option, path in inputs.items():
+        if path is not None and root in Path(path).resolve().parents:
+            raise ValueError(f"{option} {str(path)!r} lies in the output folder {str(out)!r}, which --overwrite "
+                             "would replace; choose another -o")
+
+
+@contextlib.contextmanager
+def output_folder(path: str, overwrite: bool):
+    """Yield a temporary folder next to ``path``; when the block succeeds it becomes ``path`` (an old
+    folder there is replaced whole, with ``overwrite``); when it fails it is deleted and ``path`` is
+    untouched."""
+    out = check_output_folder(path, overwrite)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+    try:
+        yield stage
+        check_output_folder(path, overwrite)  # again: something may have been written there meanwhile
+        target = parent / out.name
+        old = None
+        if target.is_dir() and not target.is_symlink() and not any(target.iterdir()):
+            target.rmdir()
+        elif target.exists() or target.is_symlink():
+            old = stage.with_name(stage.name + ".old")
+            os.rename(target, old)
+        try:
+            os.rename(stage, target)
+        except OSError:
+            if old is not None:
+                os.rename(old, target)
+            raise
+        if old is not None:
+            old.unlink() if old.is_symlink() else shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
 def _default_size(outline) -> float:
     """Mean chord / 5 [m]: converged frequencies to < 0.05 % with Argyris (VALIDATION.md)."""
     return 0.2 * outline.area / float(np.ptp(outline.points[:, 1]))
 
 
 def _cmd_mesh(args) -> dict:
-    from .meshing import mesh_planform
+    from .meshing import MeshingError, mesh_file_format, mesh_planform
     from .outline import rectangle_outline
     from .outline_io import read_outline
 
+    out = check_new_file(args.output, args.overwrite, "-o")
     if args.kind == "rectangle":
         if args.span is None or args.chord is None:
             raise ValueError("mesh rectangle needs --span and --chord [m]")
-        outline = rectangle_outline(args.span, args.chord)
+        outline, source = rectangle_outline(args.span, args.chord), "the rectangle"
     else:
         if args.points is None:
             raise ValueError("mesh outline needs a POINTS file (CSV or JSON of (x, y) in metres)")
-        outline = read_outline(args.points)
+        outline, source = read_outline(args.points), repr(args.points)
     size = args.size if args.size is not None else _default_size(outline)
-    mesh = mesh_planform(outline, size, args.output)
+    mesh_file_format(out)  # an unknown extension is refused before meshing (and before making folders)
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    try:
+        mesh = mesh_planform(outline, size, out)
+    except MeshingError as exc:
+        raise MeshingError(f"{source}: {exc}") from None
     n_tri = sum(len(b.data) for b in mesh.cells if b.type == "triangle")
     return {"file": str(args.output), "n_nodes": int(len(mesh.points)), "n_triangles": int(n_tri),
             "element_size_m": size}
@@ -78,11 +185,25 @@ def _read_field(path: str | None, where: str, name: str):
 
     if path is None:
         return None
+    npy = path.endswith(".npy")
+    if os.path.isdir(path):
+        raise ValueError(f"cannot read the {name} field {path!r}: it is a folder")
     try:
-        values = np.load(path) if path.endswith(".npy") else np.loadtxt(path, delimiter=",", ndmin=1)
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"cannot read the {name} field {path!r}: {exc}") from None
-    return (NodalField if where == "node" else ElementField)(np.asarray(values).reshape(-1))
+        values = np.load(path, allow_pickle=False) if npy else np.loadtxt(path, delimiter=",", ndmin=1)
+    except FileNotFoundError:
+        raise ValueError(f"cannot read the {name} field {path!r}: file not found") from None
+    except OSError as exc:
+        raise ValueError(f"cannot read the {name} field {path!r}: {exc.strerror or type(exc).__name__}") from None
+    except MemoryError:
+        raise ValueError(f"cannot read the {name} field {path!r}: it is larger than the memory") from None
+    except (ValueError, UnicodeDecodeError, EOFError):  # numpy's own text quotes the file: not repeated
+        what = "a .npy array" if npy else "text with one number per line (or per comma-separated entry)"
+        raise ValueError(f"cannot read the {name} field {path!r}: not {what}") from None
+    cls = NodalField if where == "node" else ElementField
+    try:
+        return cls(np.asarray(values).reshape(-1))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"the {name} field {path!r}: {exc}") from None
 
 
 def modal_model(args):
@@ -102,24 +223,46 @@ def modal_model(args):
     return plate_modes(mesh, material, n_modes=args.modes, element=args.element)
 
 
+def output_paths(npz: str | None, vtu: str | None, png: str | None) -> dict[str, str]:
+    """The files ``modes`` writes (key -> path): ``.npz`` appended to the model file (as :func:`modal.save`
+    does), ``.png`` to a plot without a suffix (as matplotlib does)."""
+    paths = {}
+    if npz:
+        paths["file"] = npz if npz.endswith(".npz") else npz + ".npz"
+    if vtu:
+        paths["vtu"] = vtu
+    if png:
+        paths["png"] = png if Path(png).suffix else png + ".png"
+    return paths
+
+
 def write_outputs(model, npz: str | None, vtu: str | None, png: str | None) -> dict:
+    """Write the modal model, VTU and PNG (those given); all of them or, on a failure, none."""
     from .export import plot_modes, write_vtu
     from .model import save
 
-    files = {}
-    if npz:
-        files["file"] = save(model, npz)
-    if vtu:
-        files["vtu"] = write_vtu(model, vtu)
-    if png:
-        files["png"] = plot_modes(model, png)
-    return files
+    paths = output_paths(npz, vtu, png)
+    writers = {"file": save, "vtu": write_vtu, "png": plot_modes}
+    with staged_files({key: Path(p) for key, p in paths.items()}) as temps:
+        for key, tmp in temps.items():
+            writers[key](model, tmp)
+    return paths
 
 
 def _cmd_modes(args) -> dict:
-    for p in (args.output, args.vtu, args.png):
-        if p:
-            Path(p).resolve().parent.mkdir(parents=True, exist_ok=True)
+    paths = output_paths(args.output, args.vtu, args.png)
+    options = {"file": "-o", "vtu": "--vtu", "png": "--png"}
+    if Path(args.output).is_dir():
+        raise ValueError(f"-o {args.output!r} is a folder; give the modal model's file name (.npz)")
+    for key, path in paths.items():
+        check_new_file(path, args.overwrite, options[key])
+    resolved = [Path(p).resolve() for p in paths.values()]
+    if len(set(resolved)) < len(resolved):
+        raise ValueError(f"-o, --vtu and --png must be different files, got {sorted(paths.values())}")
+    inputs = {"mesh": args.mesh, "--thickness-field": args.thickness_field, "--density-field": args.density_field}
+    for option, path in inputs.items():
+        if path is not None and Path(path).resolve() in resolved:
+            raise ValueError(f"{option} {path!r} is also an output file")
     model = modal_model(args)
     return {**model.summary(), **write_outputs(model, args.output, args.vtu, args.png)}
 
@@ -159,6 +302,7 @@ def add_commands(sub) -> None:
     pm.add_argument("--chord", type=positive, help="rectangle chord c [m]")
     pm.add_argument("--size", type=positive, help="target element size [m] (default mean chord / 5)")
     pm.add_argument("-o", "--output", required=True, help="mesh file to write (.msh, .vtu, ...)")
+    add_overwrite_option(pm, "mesh file")
     pm.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     pm.set_defaults(func=_cmd_mesh)
 
@@ -168,6 +312,7 @@ def add_commands(sub) -> None:
     pd.add_argument("-o", "--output", required=True, help="modal model file to write (.npz)")
     pd.add_argument("--vtu", help="also write the mode shapes to this VTU file (ParaView)")
     pd.add_argument("--png", help="also plot the mode shapes to this PNG file")
+    add_overwrite_option(pd, "-o, --vtu or --png file")
     pd.set_defaults(func=_cmd_modes)
 
 

@@ -7,6 +7,7 @@ All values SI. A field (thickness or density varying over the wing) is given per
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import Union
 
@@ -16,8 +17,43 @@ import numpy as np
 PAPER_WING = {"modulus": 7.3e7, "poisson": 0.3, "density": 235.5, "thickness": 0.17e-3}
 
 
+def _is_bool(value) -> bool:
+    return isinstance(value, (bool, np.bool_))
+
+
+def _brief(value, limit: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _real_number(name: str, value, what: str) -> float:
+    """``value`` as a float if it is a real number (a 0-d numeric array too), else TypeError. Booleans
+    are not numbers here (``True`` is not 1 Pa), nor are strings."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value.item()
+    if _is_bool(value) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be {what}, got {_brief(value)} ({type(value).__name__})")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name} must be finite, got {_brief(value)}") from None
+
+
 def _positive_finite_array(name: str, values) -> np.ndarray:
-    arr = np.array(values, dtype=float).reshape(-1)
+    if isinstance(values, np.ndarray) and values.dtype.kind in "iuf":
+        arr = values.astype(float).reshape(-1)
+    elif isinstance(values, np.ndarray) and values.dtype != object:
+        raise TypeError(f"{name} field values must be real numbers, got an array of {values.dtype}")
+    else:
+        raw = np.asarray(values, dtype=object).reshape(-1)
+        for i, v in enumerate(raw):
+            if _is_bool(v) or not isinstance(v, numbers.Real):
+                raise TypeError(f"{name} field values must be real numbers (not booleans or strings); entry {i} "
+                                f"is {_brief(v)} ({type(v).__name__})")
+        try:
+            arr = np.array(raw, dtype=float)
+        except OverflowError:
+            raise ValueError(f"{name} field values must be finite; one is too large for a float") from None
     if arr.size == 0:
         raise ValueError(f"{name} field is empty; expected one positive value per node or element")
     bad = ~np.isfinite(arr) | (arr <= 0.0)
@@ -57,12 +93,7 @@ Field = Union[float, NodalField, ElementField]
 def _check_scalar_or_field(name: str, value) -> Field:
     if isinstance(value, (NodalField, ElementField)):
         return value
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(
-            f"{name} must be a positive number or a NodalField/ElementField, got {value!r}"
-        ) from None
+    v = _real_number(name, value, "a positive number or a NodalField/ElementField")
     if not np.isfinite(v) or v <= 0.0:
         raise ValueError(f"{name} must be positive and finite, got {v!r}")
     return v
@@ -96,10 +127,7 @@ class PlateMaterial:
         object.__setattr__(self, "youngs_modulus", E)
         object.__setattr__(self, "density", _check_scalar_or_field("density", self.density))
         object.__setattr__(self, "thickness", _check_scalar_or_field("thickness", self.thickness))
-        try:
-            nu = float(self.poisson_ratio)
-        except (TypeError, ValueError):
-            raise TypeError(f"poisson_ratio must be a number, got {self.poisson_ratio!r}") from None
+        nu = _real_number("poisson_ratio", self.poisson_ratio, "a number")
         if not (-1.0 < nu < 0.5):
             raise ValueError(f"poisson_ratio must be in (-1, 0.5), got {nu!r}")
         object.__setattr__(self, "poisson_ratio", nu)

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import numbers
 import os
-import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Sequence, Union
 
 import numpy as np
@@ -33,6 +34,8 @@ from .polygon import counter_clockwise, triangle_areas
 log = logging.getLogger(__name__)
 
 LEADING_EDGE = "leading_edge"
+#: The mesh formats named in messages about an unknown extension.
+KNOWN_MESH_FORMATS = "use .msh (gmsh), .vtu, .vtk, .inp (Abaqus), .xdmf, .mesh, .stl, .obj, .ply, .off or another meshio format"
 
 Segment = tuple[tuple[float, float], tuple[float, float]]
 LeadingEdgeSpec = Union[str, Segment]
@@ -125,6 +128,11 @@ class PlanarMesh:
         return PlanarMesh(p, self.triangles, self.leading_edge)
 
 
+def _is_real(value) -> bool:
+    """A real number, and not a bool (True is not a length here)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def _sorted_edges(triangles: np.ndarray) -> np.ndarray:
     edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
     return np.sort(edges, axis=1)
@@ -142,8 +150,9 @@ def _first(indices: np.ndarray, k: int = 5) -> str:
     return f"{idx}{more}"
 
 
-def _triangles_from_cells(mesh) -> np.ndarray:
-    """Collect triangles from meshio cell blocks, splitting quads; refuse other 2D cells."""
+def _triangles_from_cells(mesh, source: str = "mesh") -> tuple[np.ndarray, int]:
+    """Collect triangles from meshio cell blocks, splitting quads; refuse other 2D cells.
+    Returns the triangles and the number of quads split."""
     tris = []
     other = []
     n_quads = 0
@@ -158,14 +167,12 @@ def _triangles_from_cells(mesh) -> np.ndarray:
             other.append(block.type)
     if other:
         raise MeshError(
-            f"unsupported cell types {sorted(set(other))}: expected linear 'triangle' cells "
+            f"{source}: unsupported cell types {sorted(set(other))}: expected linear 'triangle' cells "
             "(or 'quad' cells, which are split into two triangles each)"
         )
     if not tris:
-        raise MeshError("the mesh has no triangle (or quad) cells: expected a planar triangle mesh")
-    if n_quads:
-        log.warning("split %d quadrilateral cells into %d triangles", n_quads, 2 * n_quads)
-    return np.concatenate(tris)
+        raise MeshError(f"{source}: the mesh has no triangle (or quad) cells: expected a planar triangle mesh")
+    return np.concatenate(tris), n_quads
 
 
 def _named_leading_edge(mesh, name: str) -> np.ndarray | None:
@@ -207,9 +214,11 @@ def _available_groups(mesh) -> list[str]:
 def _segment_edges(points: np.ndarray, boundary: np.ndarray, segment: Segment, tol: float) -> np.ndarray:
     try:
         (x0, y0), (x1, y1) = segment
+        if not all(_is_real(v) for v in (x0, y0, x1, y1)):
+            raise TypeError("not numbers")
         a = np.array([x0, y0], float)
         b = np.array([x1, y1], float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError(f"leading-edge segment must be ((x0, y0), (x1, y1)) [m], got {segment!r}") from None
     if not (np.isfinite(a).all() and np.isfinite(b).all()) or np.linalg.norm(b - a) == 0:
         raise ValueError(f"leading-edge segment must have two distinct finite end points, got {segment!r}")
@@ -360,6 +369,149 @@ def planar_mesh(points, triangles, leading_edge: LeadingEdgeSpec | np.ndarray, *
     return PlanarMesh(p, t, edges)
 
 
+def _mesh_formats(path: str) -> list[str]:
+    """meshio's candidate formats for ``path`` from its (possibly compound) extension; [] if none."""
+    import meshio
+
+    if path.lower().endswith(".msh"):
+        return ["gmsh"]  # else meshio tries ANSYS first
+    formats, ext = [], ""
+    for suffix in reversed(Path(path).suffixes):
+        ext = (suffix + ext).lower()
+        formats += meshio.extension_to_filetypes.get(ext, [])
+    return formats
+
+
+def _quotes_file(text: str, path: str) -> bool:
+    """True if ``text`` (a third-party reader's error message) repeats any piece of the file's content:
+    a quoted part of any length, or any word of three or more characters."""
+    import mmap
+    import re
+
+    quoted = {part for pair in re.findall(r"'([^']+)'|\"([^\"]+)\"", text) for part in pair if part}
+    pieces = set(quoted)
+    for q in quoted:  # a repr() in the message: its escapes (\n, \x00) stand for the file's bytes
+        with contextlib.suppress(UnicodeDecodeError):
+            pieces.add(q.encode("latin-1", "backslashreplace").decode("unicode_escape"))
+    pieces |= {w for w in re.split(r"(?:\\[abfnrtv0]|\\x[0-9a-fA-F]{2}|[\s'\"`:;,()\[\]{}<>=\\])+", text)
+               if len(w) >= 3}
+    pieces = {piece.strip() for piece in pieces if piece.strip()}
+    encoded = {piece.encode("utf-8", "replace") for piece in pieces}
+    encoded |= {piece.encode("latin-1") for piece in pieces if max(map(ord, piece)) < 256}  # raw bytes
+    try:
+        with open(path, "rb") as f:
+            if os.fstat(f.fileno()).st_size == 0:  # empty, or a /proc-like file of unknown size
+                content = f.read(1 << 24)
+                return any(piece in content for piece in encoded)
+            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as content:
+                return any(content.find(piece) >= 0 for piece in encoded)
+    except (OSError, ValueError):
+        return True  # cannot tell: say nothing of the library's text
+
+
+def _reader_failure(exc: BaseException, path: str, fmt: str) -> MeshError:
+    """One line for a reader failure, in our words; the library's text only where it quotes no file content."""
+    kind = exc.kind if isinstance(exc, _ChildFailure) else type(exc).__name__
+    if isinstance(exc, SystemExit):  # meshio prints its reason and exits
+        reason = f"not a valid {fmt} file"
+    elif kind == "MemoryError":
+        reason = "it declares more data than fits in memory"
+    elif isinstance(exc, TimeoutError):
+        reason = str(exc)
+    else:
+        text = " ".join(str(exc).split())
+        if text and len(text) <= 200 and not _quotes_file(text, path):
+            reason = f"{text} ({kind})"
+        else:
+            reason = f"not a valid {fmt} file ({kind})"
+    return MeshError(f"cannot read {path!r} as a mesh (format {fmt}): {reason}")
+
+
+#: meshio 5.3 readers that loop forever on a truncated file (they read on at its end): these read in a
+#: child process, given ``READ_TIMEOUT_S`` seconds (plus as much per MB).
+MAY_NOT_END = frozenset({"nastran", "tecplot", "mdpa", "tetgen", "off", "ply"})
+READ_TIMEOUT_S = 2.0
+
+
+def _read_quietly(path: str, fmt: str):
+    """``meshio.read``, its prints and warnings (which can quote the file) dropped."""
+    import io
+    import warnings
+
+    import meshio
+
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return meshio.read(path, file_format=fmt)
+
+
+class _ChildFailure(Exception):
+    """A reader's exception in the child process (by type name and text: not every one pickles)."""
+
+    def __init__(self, kind: str, text: str):
+        super().__init__(text)
+        self.kind = kind
+
+
+def _child_read(path: str, fmt: str, conn) -> None:
+    try:
+        conn.send((True, _read_quietly(path, fmt)))
+    except BaseException as exc:  # noqa: B036 - everything goes back to the parent
+        kind = "SystemExit" if isinstance(exc, SystemExit) else type(exc).__name__
+        conn.send((False, (kind, str(exc))))
+    finally:
+        conn.close()
+
+
+def _read_with_deadline(path: str, fmt: str):
+    """``_read_quietly`` in a forked child, killed after the deadline (a reader that never ends)."""
+    import multiprocessing
+
+    try:
+        ctx = multiprocessing.get_context("fork")
+    except ValueError:  # no fork (Windows): in this process
+        return _read_quietly(path, fmt)
+    if multiprocessing.current_process().daemon:  # a pool worker may not start processes
+        return _read_quietly(path, fmt)
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child_read, args=(path, fmt, send), daemon=True)
+    child.start()
+    send.close()
+    deadline = READ_TIMEOUT_S * (1.0 + os.path.getsize(path) / 1e6)
+    try:
+        if not receive.poll(deadline):
+            raise TimeoutError(f"reading did not end within {deadline:.3g} s (a truncated file?)")
+        try:
+            ok, payload = receive.recv()
+        except EOFError:
+            raise _ChildFailure("EOFError", "") from None
+    finally:
+        child.kill()
+        child.join()
+        receive.close()
+    if ok:
+        return payload
+    raise SystemExit(1) if payload[0] == "SystemExit" else _ChildFailure(*payload)
+
+
+def _read_meshio(path: str):
+    """``meshio.read`` of ``path``, silent: its prints and warnings (which can quote the file) are dropped,
+    and every failure is a :class:`MeshError` in our words."""
+    formats = _mesh_formats(path)
+    if not formats:
+        ext = Path(path).suffix
+        what = f"unknown file extension {ext!r}" if ext else "no file extension"
+        raise MeshError(f"cannot read {path!r} as a mesh: {what} ({KNOWN_MESH_FORMATS})")
+    failure = None
+    for fmt in formats:
+        try:
+            return (_read_with_deadline if fmt in MAY_NOT_END else _read_quietly)(path, fmt)
+        except (Exception, SystemExit) as exc:  # meshio raises many types, and exits on unknown content
+            failure = failure or _reader_failure(exc, path, fmt)
+    raise failure
+
+
 def read_mesh(path: str | os.PathLike, leading_edge: LeadingEdgeSpec = LEADING_EDGE) -> PlanarMesh:
     """Read and check a planar wing mesh [m] from any file meshio reads.
 
@@ -373,20 +525,26 @@ def read_mesh(path: str | os.PathLike, leading_edge: LeadingEdgeSpec = LEADING_E
     ------
     MeshError
         The file is missing or not a mesh, or the mesh fails a check of
-        :func:`check_triangle_mesh`, or no leading edge is found.
+        :func:`check_triangle_mesh`, or no leading edge is found. The message is one line naming
+        the file; it never repeats the file's content (a reader's error text that would is left out).
     """
-    import meshio
-
     path = os.fspath(path)
+    if os.path.isdir(path):
+        raise MeshError(f"{path!r} is a folder, not a mesh file")
     if not os.path.isfile(path):
         raise MeshError(f"mesh file not found: {path!r}")
-    fmt = "gmsh" if path.lower().endswith(".msh") else None  # else meshio tries ANSYS first
+    mesh = _read_meshio(path)
     try:
-        with contextlib.redirect_stdout(sys.stderr):  # meshio prints failed reader attempts
-            mesh = meshio.read(path, file_format=fmt)
-    except (Exception, SystemExit) as exc:  # meshio raises many types, and exits on unknown content
-        raise MeshError(f"{path!r} is not a mesh file meshio can read ({type(exc).__name__}: {exc})") from None
-    triangles = _triangles_from_cells(mesh)
+        return _checked_mesh(mesh, path, leading_edge)
+    except MeshError:
+        raise
+    except (ValueError, TypeError, IndexError, KeyError, AttributeError, OverflowError, MemoryError) as exc:
+        # a reader can return inconsistent content (cell data of the wrong length, odd group tags)
+        raise MeshError(f"cannot read {path!r} as a mesh: inconsistent content ({type(exc).__name__})") from None
+
+
+def _checked_mesh(mesh, path: str, leading_edge: LeadingEdgeSpec) -> PlanarMesh:
+    triangles, n_quads = _triangles_from_cells(mesh, path)
     if isinstance(leading_edge, str):
         pairs = _named_leading_edge(mesh, leading_edge)
         if pairs is None:
@@ -397,9 +555,16 @@ def read_mesh(path: str | os.PathLike, leading_edge: LeadingEdgeSpec = LEADING_E
             )
         # node indices must refer to the same points: validate triangles first, then the edges
         p, t = check_triangle_mesh(mesh.points, triangles, source=path)
+        if len(pairs) and (pairs.min() < 0 or pairs.max() >= len(p)):
+            raise MeshError(f"{path!r}: the leading-edge group {leading_edge!r} refers to nodes outside "
+                            f"[0, {len(p) - 1}]")
         edges = _clamped_edges(pairs, boundary_edges(t), f"group {leading_edge!r}")
-        return PlanarMesh(p, t, edges)
-    return planar_mesh(mesh.points, triangles, leading_edge, source=path)
+        out = PlanarMesh(p, t, edges)
+    else:
+        out = planar_mesh(mesh.points, triangles, leading_edge, source=path)
+    if n_quads:
+        log.warning("%s: split %d quadrilateral cells into %d triangles", path, n_quads, 2 * n_quads)
+    return out
 
 
 def structured_rectangle(span: float, chord: float, n_chord: int, n_span: int) -> PlanarMesh:
@@ -409,10 +574,10 @@ def structured_rectangle(span: float, chord: float, n_chord: int, n_span: int) -
     physics tests and convergence studies, where a nested family of meshes is wanted.
     """
     for name, v in (("span", span), ("chord", chord)):
-        if not np.isfinite(v) or v <= 0:
+        if not _is_real(v) or not np.isfinite(v) or v <= 0:
             raise ValueError(f"{name} must be positive and finite [m], got {v!r}")
     for name, v in (("n_chord", n_chord), ("n_span", n_span)):
-        if int(v) != v or v < 1:
+        if not _is_real(v) or not np.isfinite(v) or int(v) != v or v < 1:
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
     x, y = np.meshgrid(np.linspace(0.0, chord, n_chord + 1), np.linspace(0.0, span, n_span + 1), indexing="ij")
     points = np.column_stack([x.ravel(), y.ravel()])

@@ -21,13 +21,15 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .mesh_io import LEADING_EDGE, MeshError, boundary_edges, check_triangle_mesh
+from .mesh_io import KNOWN_MESH_FORMATS, LEADING_EDGE, MeshError, boundary_edges, check_triangle_mesh
 from .outline import Outline, _positive_length, rectangle_outline
 from .polygon import counter_clockwise, triangle_areas
 
 __all__ = [
     "LEADING_EDGE",
     "FREE_EDGE",
+    "MeshingError",
+    "mesh_file_format",
     "WING",
     "PHYSICAL_TAGS",
     "mesh_planform",
@@ -51,6 +53,11 @@ PHYSICAL_TAGS: Mapping[str, tuple[int, int]] = {
 
 # Refuse meshes estimated to be larger than this (before calling gmsh).
 _MAX_TRIANGLES_ESTIMATE = 5_000_000
+
+
+class MeshingError(ValueError, RuntimeError):
+    """gmsh could not mesh an outline into triangles the plate model accepts: a ValueError (the outline
+    is the cause), and still a RuntimeError (as this failure was before)."""
 
 
 def _check_size(outline: Outline, size: float) -> float:
@@ -100,6 +107,7 @@ def _gmsh_triangulate(
             "gmsh session and finalizes it, call it outside an active gmsh session"
         )
     gmsh.initialize(readConfigFiles=False, interruptible=False)
+    failed = True
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.logger.start()
@@ -117,37 +125,44 @@ def _gmsh_triangulate(
             ("Mesh.Smoothing", 5),
         ):
             gmsh.option.setNumber(name, value)
-        gmsh.model.add("planform")
-        geo = gmsh.model.geo
-        n = outline.n_vertices
-        pts = [geo.addPoint(float(x), float(y), 0.0, float(size)) for x, y in outline.points]
-        curves = [geo.addLine(pts[k], pts[(k + 1) % n]) for k in range(n)]
-        surface = geo.addPlaneSurface([geo.addCurveLoop(curves)])
-        geo.synchronize()
-        on_le = outline.leading_edge_segments
-        for name, members in (
-            (LEADING_EDGE, [c for c, le in zip(curves, on_le) if le]),
-            (FREE_EDGE, [c for c, le in zip(curves, on_le) if not le]),
-            (WING, [surface]),
-        ):
-            tag, dim = PHYSICAL_TAGS[name]
-            gmsh.model.addPhysicalGroup(dim, members, tag=tag, name=name)
-        gmsh.model.mesh.generate(2)
-        gmsh.model.mesh.optimize("Laplace2D")
+        try:
+            gmsh.model.add("planform")
+            geo = gmsh.model.geo
+            n = outline.n_vertices
+            pts = [geo.addPoint(float(x), float(y), 0.0, float(size)) for x, y in outline.points]
+            curves = [geo.addLine(pts[k], pts[(k + 1) % n]) for k in range(n)]
+            surface = geo.addPlaneSurface([geo.addCurveLoop(curves)])
+            geo.synchronize()
+            on_le = outline.leading_edge_segments
+            for name, members in (
+                (LEADING_EDGE, [c for c, le in zip(curves, on_le) if le]),
+                (FREE_EDGE, [c for c, le in zip(curves, on_le) if not le]),
+                (WING, [surface]),
+            ):
+                tag, dim = PHYSICAL_TAGS[name]
+                gmsh.model.addPhysicalGroup(dim, members, tag=tag, name=name)
+            gmsh.model.mesh.generate(2)
+            gmsh.model.mesh.optimize("Laplace2D")
+        except Exception as exc:  # the gmsh API raises bare Exception with its last error
+            raise MeshingError(f"gmsh could not mesh the outline: {' '.join(str(exc).split())}; "
+                               f"{_outline_hint(outline, size)}") from None
 
         node_tags, coords, _ = gmsh.model.mesh.getNodes()
         lines, line_curves = [], []
         for c in curves:
             etypes, _, enodes = gmsh.model.mesh.getElements(1, c)
             if list(etypes) != [1]:
-                raise RuntimeError(f"gmsh produced element types {list(etypes)} on curve {c}")
+                raise MeshingError(f"gmsh produced element types {list(etypes)} on outline edge {c - 1}; "
+                                   f"{_outline_hint(outline, size)}")
             seg = np.asarray(enodes[0], dtype=np.int64).reshape(-1, 2)
             lines.append(seg)
             line_curves.append(np.full(len(seg), c, dtype=np.int64))
         etypes, _, enodes = gmsh.model.mesh.getElements(2, surface)
         if list(etypes) != [2]:
-            raise RuntimeError(f"gmsh produced element types {list(etypes)} on the surface")
+            raise MeshingError(f"gmsh produced element types {list(etypes)} on the surface; "
+                               f"{_outline_hint(outline, size)}")
         triangles = np.asarray(enodes[0], dtype=np.int64).reshape(-1, 3)
+        failed = False
         return (
             np.asarray(node_tags, dtype=np.int64),
             np.asarray(coords, dtype=float).reshape(-1, 3),
@@ -157,15 +172,32 @@ def _gmsh_triangulate(
             surface,
         )
     finally:
-        for message in gmsh.logger.get():
-            level = logging.WARNING if message.startswith(("Warning", "Error")) else logging.DEBUG
-            logger.log(level, "gmsh: %s", message)
+        for message in gmsh.logger.get():  # on failure the exception says it all: one message, not a log
+            warn = message.startswith(("Warning", "Error")) and not failed
+            logger.log(logging.WARNING if warn else logging.DEBUG, "gmsh: %s", message)
         gmsh.logger.stop()
         gmsh.finalize()
 
 
-def _check_mesh(points: np.ndarray, triangles: np.ndarray, lines: np.ndarray) -> None:
-    """Raise RuntimeError if gmsh's output violates the package's mesh requirements.
+def _outline_hint(outline: Outline, size: float) -> str:
+    """Where an outline is hard to mesh (its sharpest vertex, a very short edge), for error messages."""
+    p = outline.points
+    before, after = np.roll(p, 1, axis=0) - p, np.roll(p, -1, axis=0) - p
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.einsum("ij,ij->i", before, after) / (np.hypot(*before.T) * np.hypot(*after.T))
+    angle = np.degrees(np.arccos(np.clip(np.nan_to_num(cos), -1.0, 1.0)))
+    k = int(np.argmin(angle))
+    hint = f"the outline's sharpest vertex is points[{k}] = {p[k].tolist()} ({angle[k]:.3g} deg)"
+    edge = np.hypot(*after.T)
+    j = int(np.argmin(edge))
+    if edge[j] < 0.1 * size:
+        hint += f", its shortest edge starts at points[{j}] ({edge[j]:.3g} m, element size {size:.3g} m)"
+    return hint + ": remove spikes and slivers from the outline, or mesh it finer (--size)"
+
+
+def _check_mesh(points: np.ndarray, triangles: np.ndarray, lines: np.ndarray, outline: Outline,
+                size: float) -> None:
+    """Raise MeshingError if gmsh's output violates the package's mesh requirements.
 
     The checks are those every mesh meets on reading (:func:`modal.mesh_io.check_triangle_mesh`),
     plus: the boundary line cells are exactly the triangulation's boundary.
@@ -173,9 +205,11 @@ def _check_mesh(points: np.ndarray, triangles: np.ndarray, lines: np.ndarray) ->
     try:
         check_triangle_mesh(points, triangles, source="gmsh output")
     except MeshError as exc:
-        raise RuntimeError(str(exc)) from None
+        raise MeshingError(f"cannot mesh the outline into valid triangles ({exc}); "
+                           f"{_outline_hint(outline, size)}") from None
     if not np.array_equal(boundary_edges(triangles), np.unique(np.sort(lines, axis=1), axis=0)):
-        raise RuntimeError("the boundary line cells do not match the triangulation's boundary")
+        raise MeshingError("gmsh output: the boundary line cells do not match the triangulation's boundary; "
+                           f"{_outline_hint(outline, size)}")
 
 
 def mesh_planform(
@@ -218,12 +252,19 @@ def mesh_planform(
     Raises
     ------
     ValueError
-        For an invalid ``size`` (checked before meshing).
+        For an invalid ``size`` or ``path`` (checked before meshing), or a failed write.
+    MeshingError
+        (a ValueError) If gmsh fails on the outline, or produces a mesh violating the
+        requirements above (an outline with a spike or sliver, say); the message names the
+        outline's sharpest vertex and shortest edge.
     RuntimeError
-        If gmsh is already initialized, or produces a mesh violating the
-        requirements above.
+        If gmsh is already initialized.
     """
     size = _check_size(outline, size)
+    if path is not None:  # refuse a path the mesh cannot be written to before meshing
+        mesh_file_format(path)
+        if not Path(path).parent.is_dir():
+            raise ValueError(f"cannot write a mesh to {str(path)!r}: folder {str(Path(path).parent)!r} does not exist")
     node_tags, coords, lines, line_curves, triangles, surface = _gmsh_triangulate(outline, size)
 
     # Keep the triangle nodes (in gmsh tag order) and renumber from 0.
@@ -232,13 +273,13 @@ def mesh_planform(
     keep = np.isin(node_tags, np.unique(triangles))
     node_tags, coords = node_tags[keep], coords[keep]
     if not np.all(np.isin(lines, node_tags)):
-        raise RuntimeError("gmsh boundary line nodes are not triangle nodes")
+        raise MeshingError(f"gmsh output: boundary line nodes are not triangle nodes; {_outline_hint(outline, size)}")
     lines, triangles = np.searchsorted(node_tags, lines), np.searchsorted(node_tags, triangles)
     points = np.column_stack([coords[:, :2], np.zeros(len(coords))])
 
     # Orient triangles counter-clockwise as seen from +z.
     triangles = counter_clockwise(triangles, triangle_areas(points[:, :2], triangles))
-    _check_mesh(points, triangles, lines)
+    _check_mesh(points, triangles, lines, outline, size)
 
     segment_is_le = outline.leading_edge_segments
     line_is_le = segment_is_le[line_curves - 1]  # curve tags are 1 + edge index
@@ -270,21 +311,57 @@ def mesh_planform(
     return mesh
 
 
-def _write_mesh(mesh: meshio.Mesh, path: Path) -> None:
-    """Write ``mesh``: ASCII gmsh 2.2 for ``.msh``, meshio's choice otherwise.
+def mesh_file_format(path: str | os.PathLike) -> str:
+    """The meshio format :func:`mesh_planform` writes ``path`` in (``gmsh22`` for ``.msh``).
 
-    In ``.msh`` files the leading edge is carried by the physical groups
+    Raises ValueError for a folder, or an extension meshio has no writer for.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"cannot write a mesh to {str(path)!r}: it is a folder; give a file name such as "
+                         f"{str(path / 'wing.msh')!r}")
+    if path.suffix.lower() == ".msh":
+        return "gmsh22"
+    formats, ext = [], ""
+    for suffix in reversed(path.suffixes):
+        ext = (suffix + ext).lower()
+        formats += meshio.extension_to_filetypes.get(ext, [])
+    if not formats:
+        what = f"unknown file extension {path.suffix!r}" if path.suffix else "no file extension"
+        raise ValueError(f"cannot write a mesh to {str(path)!r}: {what} ({KNOWN_MESH_FORMATS})")
+    return formats[0]
+
+
+def _write_mesh(mesh: meshio.Mesh, path: Path) -> None:
+    """Write ``mesh``: ASCII gmsh 2.2 for ``.msh``, meshio's choice otherwise; all or nothing.
+
+    The files are written into a temporary folder next to ``path`` and moved into place once
+    complete (a format may write companion files, as XDMF its ``.h5``), so a failed write leaves
+    nothing behind. In ``.msh`` files the leading edge is carried by the physical groups
     (``$PhysicalNames`` + element tags), so the redundant ``leading_edge``
     cell data is not written there: meshio 5.3.5 writes extra cell data as
     ASCII ``$ElementData`` with ``repr()`` of numpy scalars, which under
     numpy 2 gives ``np.int32(0)`` and a file neither meshio nor gmsh reads.
     """
-    if path.suffix.lower() == ".msh":
+    import shutil
+    import tempfile
+
+    fmt = mesh_file_format(path)
+    if fmt == "gmsh22":
         tags = {k: v for k, v in mesh.cell_data.items() if k.startswith("gmsh:")}
-        msh = meshio.Mesh(mesh.points, mesh.cells, cell_data=tags, field_data=mesh.field_data)
-        meshio.write(path, msh, file_format="gmsh22", binary=False)
-    else:
-        meshio.write(path, mesh)
+        mesh = meshio.Mesh(mesh.points, mesh.cells, cell_data=tags, field_data=mesh.field_data)
+    stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        try:
+            meshio.write(stage / path.name, mesh, file_format=fmt, **({"binary": False} if fmt == "gmsh22" else {}))
+        except Exception as exc:  # meshio's writers raise many types (and need optional packages)
+            text = " ".join(str(exc).split())[:200]
+            raise ValueError(f"cannot write the mesh to {str(path)!r} (format {fmt}): "
+                             f"{type(exc).__name__}: {text}") from None
+        for written in stage.iterdir():
+            os.replace(written, path.parent / written.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
     logger.info("wrote mesh to %s", path)
 
 

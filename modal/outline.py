@@ -108,6 +108,18 @@ def _find_self_intersection(points: np.ndarray, tol: float) -> str | None:
     return None
 
 
+def _has_bool(values: Any, depth: int = 2) -> bool:
+    """True if ``values`` (an array, or nested sequences ``depth`` deep) holds booleans: True is not 1 m."""
+    if isinstance(values, (bool, np.bool_)):
+        return True
+    if isinstance(values, np.ndarray):
+        return values.dtype == bool or (values.dtype == object and depth > 0
+                                        and any(_has_bool(v, depth - 1) for v in values.reshape(-1)))
+    if depth > 0 and isinstance(values, (list, tuple)):
+        return any(_has_bool(v, depth - 1) for v in values)
+    return False
+
+
 def _validated_polygon(points: Any) -> np.ndarray:
     """Check a simple closed polygon and return it as a float array.
 
@@ -127,9 +139,11 @@ def _validated_polygon(points: Any) -> np.ndarray:
         On wrong shape, fewer than 3 vertices, non-finite values, repeated
         consecutive vertices, zero area or self-intersection.
     """
+    if _has_bool(points):
+        raise ValueError("points must be numbers [m], got booleans")
     try:
         pts = np.array(points, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"points must be a numeric (n, 2) array: {exc}") from None
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ValueError(f"points must have shape (n, 2), got shape {pts.shape}")

@@ -62,23 +62,27 @@ def _parse_csv(text: str, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     ]
     if not rows:
         raise ValueError(f"{path}: no header line found (expected 'x,y' or 'x,y,leading_edge')")
+    # messages give line and column numbers, never the file's text (it may not be an outline at all)
     header_line, header = rows[0]
     header = [h.lower() for h in header]
     if header not in (["x", "y"], ["x", "y", LEADING_EDGE]):
         raise ValueError(
-            f"{path}:{header_line}: wrong columns {header!r}, expected header "
-            "'x,y' or 'x,y,leading_edge'"
+            f"{path}:{header_line}: wrong columns: the header line (the first line not blank or '#') "
+            f"must be 'x,y' or 'x,y,leading_edge', got {len(header)} columns named otherwise"
         )
     values = []
     for lineno, fields in rows[1:]:
         if len(fields) != len(header):
             raise ValueError(
-                f"{path}:{lineno}: expected {len(header)} columns {header}, got {len(fields)}"
+                f"{path}:{lineno}: expected {len(header)} columns {','.join(header)}, got {len(fields)}"
             )
-        try:
-            values.append([float(f) for f in fields])
-        except ValueError:
-            raise ValueError(f"{path}:{lineno}: non-numeric value in {fields!r}") from None
+        row = []
+        for column, f in enumerate(fields, start=1):
+            try:
+                row.append(float(f))
+            except ValueError:
+                raise ValueError(f"{path}:{lineno}: non-numeric value in column {column} ({header[column - 1]})") from None
+        values.append(row)
     if not values:
         raise ValueError(f"{path}: no points after the header")
     data = np.array(values)
@@ -92,6 +96,12 @@ def _parse_csv(text: str, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     return data[:, :2], flags
 
 
+def _brief(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -102,26 +112,31 @@ def _parse_json(text: str, path: Path) -> tuple[np.ndarray, np.ndarray | None]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: unreadable outline file (invalid JSON: {exc})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: unreadable outline file (JSON nested too deeply)") from None
     if not isinstance(data, dict) or "points" not in data:
         raise ValueError(f"{path}: expected a JSON object with a 'points' key")
     units = data.get("units", "m")
     if units != "m":
-        raise ValueError(f"{path}: units must be 'm', got {units!r}")
+        raise ValueError(f"{path}: units must be 'm', got {_brief(units)}")
     raw = data["points"]
     if not isinstance(raw, list) or not all(isinstance(p, list) and len(p) == 2 for p in raw):
         raise ValueError(f"{path}: 'points' must be a list of [x, y] pairs")
     for k, p in enumerate(raw):
         if not all(_is_number(v) for v in p):
-            raise ValueError(f"{path}: non-numeric value in points[{k}] = {p!r}")
-    points = np.array(raw, dtype=float).reshape(-1, 2)
+            raise ValueError(f"{path}: non-numeric value in points[{k}] = {_brief(p)}")
+    try:
+        points = np.array(raw, dtype=float).reshape(-1, 2)
+    except OverflowError:  # JSON integers have no size limit
+        raise ValueError(f"{path}: 'points' has a number too large for a float") from None
     if LEADING_EDGE not in data or data[LEADING_EDGE] is None:
         return points, None
     idx = data[LEADING_EDGE]
     if not isinstance(idx, list) or not all(isinstance(i, int) and not isinstance(i, bool) for i in idx):
-        raise ValueError(f"{path}: 'leading_edge' must be a list of vertex indices, got {idx!r}")
+        raise ValueError(f"{path}: 'leading_edge' must be a list of vertex indices, got {_brief(idx)}")
     if any(not 0 <= i < len(points) for i in idx) or len(set(idx)) != len(idx):
         raise ValueError(
-            f"{path}: 'leading_edge' indices must be unique and in 0..{len(points) - 1}, got {idx}"
+            f"{path}: 'leading_edge' indices must be unique and in 0..{len(points) - 1}, got {_brief(idx)}"
         )
     flags = np.zeros(len(points), dtype=bool)
     flags[idx] = True

@@ -254,38 +254,111 @@ def _is_constant(s) -> bool:
     return False
 
 
-def signal_from_dict(spec: dict, frequency: float) -> Signal:
+def _brief(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _json_number(where: str, value) -> float:
+    """A finite number from a JSON-style value (not a bool, not a string), else ValueError naming ``where``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where} must be a number, got {_brief(value)}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ValueError(f"{where} is too large, got {_brief(value)}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{where} must be finite, got {_brief(value)}")
+    return v
+
+
+def _json_numbers(where: str, value) -> np.ndarray:
+    """A list of finite numbers (1-D) from a JSON-style value."""
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"{where} must be a list of numbers, got {_brief(value)}")
+    return np.array([_json_number(f"{where}[{i}]", v) for i, v in enumerate(value)], dtype=float)
+
+
+def _json_object(where: str, value, allowed: set[str], required: set[str] = frozenset()) -> dict:
+    if not isinstance(value, dict):
+        raise ValueError(f"{where} must be a JSON object, got {_brief(value)}")
+    unknown = sorted(str(k) for k in set(value) - allowed)
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {_brief(unknown)}; expected {sorted(allowed)}")
+    missing = sorted(required - set(value))
+    if missing:
+        raise ValueError(f"{where}: missing {missing}")
+    return value
+
+
+def signal_from_dict(spec: dict, frequency: float, name: str = "angle") -> Signal:
     """One angle from a JSON-style dict, angles in degrees (the file format of ``--kinematics``):
 
     ``{"amplitude_deg": 60, "phase_deg": 0, "offset_deg": 0}`` (harmonic at the file's frequency),
     ``{"fourier": {"cos_deg": [...], "sin_deg": [...], "offset_deg": 0}}`` (n = 1, 2, ...), or
     ``{"samples": {"t": [...] (s, one period, without repeating the first), "deg": [...]}}``.
+
+    Raises ValueError (one line, naming ``name`` and the key) for anything else.
     """
+    harmonic = {"amplitude_deg", "phase_deg", "offset_deg"}
     if not isinstance(spec, dict):
-        raise ValueError(f"an angle must be given as a JSON object, got {spec!r}")
-    keys = set(spec)
-    if "fourier" in keys:
-        f = spec["fourier"]
-        return Fourier(frequency, np.deg2rad(f.get("cos_deg", [])), np.deg2rad(f.get("sin_deg", [])),
-                       np.deg2rad(f.get("offset_deg", 0.0)))
-    if "samples" in keys:
-        s = spec["samples"]
-        return Sampled(np.asarray(s["t"], float), np.deg2rad(np.asarray(s["deg"], float)), 1.0 / frequency)
-    allowed = {"amplitude_deg", "phase_deg", "offset_deg"}
-    if not keys <= allowed:
-        raise ValueError(f"unknown angle keys {sorted(keys - allowed)}; expected {sorted(allowed)}, "
-                         "'fourier' or 'samples'")
-    return Harmonic(np.deg2rad(spec.get("amplitude_deg", 0.0)), frequency, np.deg2rad(spec.get("phase_deg", 0.0)),
-                    np.deg2rad(spec.get("offset_deg", 0.0)))
+        raise ValueError(f"{name} must be given as a JSON object, got {_brief(spec)}")
+    if "fourier" in spec or "samples" in spec:
+        kind = "fourier" if "fourier" in spec else "samples"
+        if len(spec) != 1:
+            raise ValueError(f"{name}: {kind!r} comes alone, got the keys {_brief(sorted(map(str, spec)))}")
+        where = f"{name}.{kind}"
+        if kind == "fourier":
+            f = _json_object(where, spec["fourier"], {"cos_deg", "sin_deg", "offset_deg"})
+            cos, sin = (_json_numbers(f"{where}.{k}", f.get(k, [])) for k in ("cos_deg", "sin_deg"))
+            offset = _json_number(f"{where}.offset_deg", f.get("offset_deg", 0.0))
+            return Fourier(frequency, np.deg2rad(cos), np.deg2rad(sin), np.deg2rad(offset))
+        s = _json_object(where, spec["samples"], {"t", "deg"}, {"t", "deg"})
+        t, deg = _json_numbers(f"{where}.t", s["t"]), _json_numbers(f"{where}.deg", s["deg"])
+        try:
+            return Sampled(t, np.deg2rad(deg), 1.0 / frequency)
+        except ValueError as exc:
+            raise ValueError(f"{where}: {exc}") from None
+    _json_object(name, spec, harmonic)
+    a, phase, offset = (_json_number(f"{name}.{k}", spec.get(k, 0.0)) for k in ("amplitude_deg", "phase_deg",
+                                                                                  "offset_deg"))
+    return Harmonic(np.deg2rad(a), frequency, np.deg2rad(phase), np.deg2rad(offset))
 
 
 def kinematics_from_dict(spec: dict) -> Kinematics:
     """``{"frequency_hz": 10, "roll": {...}, "pitch": {...}, "yaw": {...}}`` (see :func:`signal_from_dict`);
-    a missing angle is zero."""
+    a missing angle is zero. Raises ValueError, one line naming the key, for anything else."""
     if not isinstance(spec, dict) or "frequency_hz" not in spec:
         raise ValueError("kinematics must be a JSON object with 'frequency_hz' and 'roll', 'pitch', 'yaw'")
     unknown = set(spec) - {"frequency_hz", "roll", "pitch", "yaw"}
     if unknown:
-        raise ValueError(f"unknown kinematics keys {sorted(unknown)}")
-    f = _positive("frequency_hz", spec["frequency_hz"])
-    return Kinematics(*(signal_from_dict(spec.get(name, {}), f) for name in ("roll", "pitch", "yaw")))
+        raise ValueError(f"unknown kinematics keys {_brief(sorted(map(str, unknown)))}; expected 'frequency_hz', "
+                         "'roll', 'pitch', 'yaw'")
+    f = _json_number("frequency_hz", spec["frequency_hz"])
+    if f <= 0:
+        raise ValueError(f"frequency_hz must be positive, got {f!r}")
+    signals = [signal_from_dict(spec.get(name, {}), f, name) for name in ("roll", "pitch", "yaw")]
+    try:
+        return Kinematics(*signals)
+    except ValueError as exc:
+        raise ValueError(f"kinematics: {exc}") from None
+
+
+def read_kinematics(path) -> Kinematics:
+    """The kinematics of a JSON file (``--kinematics FILE``, :func:`kinematics_from_dict`); every error is a
+    one-line ValueError naming the file."""
+    import json
+    from pathlib import Path
+
+    try:
+        spec = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"cannot read kinematics file {str(path)!r}: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"cannot read kinematics file {str(path)!r}: invalid JSON ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"cannot read kinematics file {str(path)!r}: JSON nested too deeply") from None
+    try:
+        return kinematics_from_dict(spec)
+    except ValueError as exc:
+        raise ValueError(f"kinematics file {str(path)!r}: {exc}") from None

@@ -101,7 +101,7 @@ def test_not_a_mesh(capsys, tmp_path):
     bad = tmp_path / "bad.msh"
     bad.write_text("hello")
     code, out, err = run(capsys, "modes", bad, *PAPER_ARGS, "-o", tmp_path / "x")
-    assert code == 2 and "not a mesh file" in err and not (tmp_path / "x.npz").exists()
+    assert code == 2 and "as a mesh (format gmsh)" in err and not (tmp_path / "x.npz").exists()
 
 
 def test_run_default_job(capsys, tmp_path):
@@ -234,6 +234,9 @@ def test_fly_uvlm_bad_options(capsys, tmp_path, model_file, argv, match):
 
 
 def test_fly_uvlm_time_step_too_large(capsys, tmp_path, model_file):
-    code, _, err = run(capsys, "fly", model_file, "--model", "uvlm", "--frequency", 400, "--steps-per-wingbeat", 4,
-                       "-o", tmp_path / "x")
+    # a 172 deg pure roll at the minimum 24 steps: the tip blade's air moves 1.8 chords per step
+    code, _, err = run(capsys, "fly", model_file, "--model", "uvlm", "--roll-amplitude", 172, "--pitch-amplitude", 0,
+                       "--steps-per-wingbeat", 24, "-o", tmp_path / "x")
     assert code == 2 and "time step is too large" in err
+    code, _, err = run(capsys, "fly", model_file, "--steps-per-wingbeat", 4, "-o", tmp_path / "y")
+    assert code == 2 and "below the minimum 24" in err

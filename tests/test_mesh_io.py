@@ -1,5 +1,7 @@
 """Reading meshes and refusing bad input with clear errors, before any solve."""
 
+import re
+
 import meshio
 import numpy as np
 import pytest
@@ -123,7 +125,13 @@ def test_segment_missing_the_mesh_gives_empty_clamp():
         modal.planar_mesh(p, t, ((CHORD / 2, 0.0), (CHORD / 2, SPAN)))
 
 
-@pytest.mark.parametrize("segment", [((0, 0), (0, 0)), "nonsense", ((0, np.nan), (0, 1))])
+def test_bad_structured_rectangle():
+    for kwargs in ({"span": True}, {"n_chord": True}, {"n_span": 2.5}, {"chord": "0.02"}, {"n_span": float("inf")}):
+        with pytest.raises(ValueError, match="must be"):
+            modal.structured_rectangle(**{"span": SPAN, "chord": CHORD, "n_chord": 2, "n_span": 3, **kwargs})
+
+
+@pytest.mark.parametrize("segment", [((0, 0), (0, 0)), "nonsense", ((0, np.nan), (0, 1)), ((0, 0), (False, True))])
 def test_bad_segment(segment):
     p, t, _ = grid()
     with pytest.raises(ValueError, match="segment"):
@@ -135,7 +143,7 @@ def test_file_errors(tmp_path):
         modal.read_mesh(tmp_path / "missing.msh")
     junk = tmp_path / "junk.msh"
     junk.write_text("this is not a mesh\n")
-    with pytest.raises(MeshError, match="not a mesh file"):
+    with pytest.raises(MeshError, match="cannot read .* as a mesh"):
         modal.read_mesh(junk)
     lines = tmp_path / "lines.vtu"
     meshio.write(lines, meshio.Mesh(np.eye(3), [("line", np.array([[0, 1], [1, 2]]))]))
@@ -164,6 +172,15 @@ def test_wrong_group_name_lists_available(tmp_path):
     ({"poisson_ratio": 0.5}, r"poisson_ratio must be in \(-1, 0.5\)"),
     ({"poisson_ratio": -1.0}, r"poisson_ratio must be in \(-1, 0.5\)"),
     ({"thickness": modal.NodalField}, "thickness must be a positive number"),
+    # booleans and strings are not numbers here (True would pass as 1 Pa, "7e7" as 7e7)
+    ({"youngs_modulus": True}, r"youngs_modulus must be a positive number .*got True \(bool\)"),
+    ({"youngs_modulus": np.True_}, r"youngs_modulus must be a positive number .*\(bool\)"),
+    ({"youngs_modulus": "7.3e7"}, r"youngs_modulus must be a positive number .*\(str\)"),
+    ({"density": False}, r"density must be a positive number .*\(bool\)"),
+    ({"thickness": True}, r"thickness must be a positive number .*\(bool\)"),
+    ({"poisson_ratio": True}, r"poisson_ratio must be a number, got True"),
+    ({"poisson_ratio": "0.3"}, r"poisson_ratio must be a number"),
+    ({"youngs_modulus": 10**400}, "youngs_modulus must be finite"),
 ])
 def test_bad_material(kwargs, match):
     base = {"youngs_modulus": 7.3e7, "density": 235.5, "thickness": 0.17e-3}
@@ -174,6 +191,13 @@ def test_bad_material(kwargs, match):
 def test_bad_fields():
     with pytest.raises(ValueError, match="entry 1 is -1.0"):
         modal.NodalField([1.0, -1.0])
+    for values, match in (([1.0, True], "entry 1 is True"), (np.array([True, False]), "array of bool"),
+                          (["1e-4", "2e-4"], "entry 0 is '1e-4'"), (np.array(["1e-4"]), "array of <U4"),
+                          ([1.0, None], "entry 1 is None"), ([[1e-4], [1e-4, 2e-4]], "entry 0 is [0.0001]")):
+        with pytest.raises(TypeError, match=re.escape(match)):
+            modal.ElementField(values)
+    assert modal.NodalField(np.array([1, 2], np.int32)).values.tolist() == [1.0, 2.0]  # integers are numbers
+    assert modal.PlateMaterial(np.float32(7e7), np.int64(200), np.array(1e-4)).thickness == 1e-4
     mesh = modal.structured_rectangle(SPAN, CHORD, 2, 3)
     wrong = modal.PlateMaterial(7.3e7, 235.5, modal.NodalField(np.ones(5) * 1e-4))
     with pytest.raises(ValueError, match="thickness field has 5 values; the mesh has 12 nodes"):

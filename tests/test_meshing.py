@@ -287,6 +287,35 @@ def test_bad_outline(points, flags, match):
         Outline(points, flags)
 
 
+@pytest.mark.parametrize("points", [
+    [[0, 0], [1, 0], [1, 1], [0, True]],
+    np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=bool),
+    [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (np.False_, 1.0)],
+])
+def test_outline_points_are_not_booleans(points):
+    with pytest.raises(ValueError, match="booleans"):
+        Outline(points, [True, False, False, True])
+
+
+def test_meshing_failures_are_value_errors(tmp_path):
+    """gmsh's failures on an outline are ValueErrors (MeshingError; still RuntimeErrors for old callers),
+    and a path that cannot be written is refused before meshing, leaving nothing behind."""
+    from flapwing.modal.meshing import MeshingError
+
+    assert issubclass(MeshingError, ValueError) and issubclass(MeshingError, RuntimeError)
+    spike = np.array([[0, 0], [0.02, 0], [0.02, 0.02], [0.01 + 1e-9, 0.02], [0.01, 0.06], [0.01 - 1e-9, 0.02],
+                      [0, 0.02]])
+    with pytest.raises(MeshingError, match=r"degenerate.*sharpest vertex is points\[4\]"):
+        mesh_planform(Outline(spike, [True] + [False] * 5 + [True]), 0.0013, tmp_path / "s.msh")
+    for path, match in ((tmp_path / "w.xyz", "unknown file extension '.xyz'"), (tmp_path, "is a folder"),
+                        (tmp_path / "no" / "w.msh", "does not exist"), (tmp_path / "w", "no file extension")):
+        with pytest.raises(ValueError, match=match):
+            mesh_rectangle(SPAN, CHORD, 0.01, path)
+    assert list(tmp_path.iterdir()) == []
+    mesh_rectangle(SPAN, CHORD, 0.01, tmp_path / "w.vtu")
+    assert [p.name for p in tmp_path.iterdir()] == ["w.vtu"]  # no temporary folder left
+
+
 def test_touching_vertex_is_self_intersection():
     # figure-eight sharing the vertex (1, 1)
     pts = [[0, 0], [1, 1], [2, 0], [2, 2], [1, 1], [0, 2]]
@@ -364,6 +393,9 @@ def test_write_read_outline_round_trip(tmp_path):
         ("a.json", "[1, 2]", "'points'"),
         ("a.json", '{"points": [[0, 0], [1, 0, 3], [0, 1]]}', r"\[x, y\] pairs"),
         ("a.json", '{"points": [[0, 0], [1, "a"], [0, 1]]}', "non-numeric"),
+        ("a.json", '{"points": [[0, 0], [1, 0], [0, 1%s]]}' % ("0" * 400), "too large for a float"),
+        ("a.json", '{"points": [[0, 0], [1, 0], [0, true]]}', "non-numeric"),
+        ("a.json", "[" * 100000, "unreadable"),
         ("a.json", '{"points": [[0, 0], [1, 0], [0, 1]], "units": "mm"}', "units"),
         ("a.json", '{"points": [[0, 0], [1, 0], [1, 1], [0, 1]], "leading_edge": [0, 7]}', "indices"),
         ("a.json", '{"points": [[0, 0], [1, 0], [1, 1], [0, 1]], "leading_edge": "0,3"}', "vertex indices"),
