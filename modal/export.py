@@ -30,27 +30,58 @@ def write_vtu(model: ModalModel, path: str | os.PathLike) -> str:
     return path
 
 
+def mode_grid(n: int, aspect: float, target: float = 1.6) -> tuple[int, int]:
+    """(rows, cols) for ``n`` panels of width/height ``aspect``: the figure's width/height closest to
+    ``target`` (in log), with few empty panels."""
+    best = None
+    for cols in range(1, n + 1):
+        rows = -(-n // cols)
+        if (rows - 1) * cols >= n:  # a whole empty row
+            continue
+        score = abs(np.log(cols * aspect / rows / target)) + 1.5 * (rows * cols - n) / n
+        if best is None or score < best[0]:
+            best = (score, rows, cols)
+    return best[1], best[2]
+
+
 def plot_modes(model: ModalModel, path: str | os.PathLike, n_modes: int | None = None,
                resolution: int = 60) -> str:
-    """Contour plots of the first ``n_modes`` mode shapes (red up, black down) to a PNG."""
+    """Contour plots of the first ``n_modes`` mode shapes (red up, black down) to a PNG.
+
+    The grid follows the number of modes and the planform's aspect ratio (:func:`mode_grid`); every
+    panel is at least 1.7 in wide so that its two-line title (mode number, frequency) fits.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.tri import Triangulation, UniformTriRefiner
 
     path = os.fspath(path)
-    n = model.n_modes if n_modes is None else min(n_modes, model.n_modes)
+    fig = modes_figure(model, n_modes)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def modes_figure(model: ModalModel, n_modes: int | None = None):
+    """The matplotlib figure of :func:`plot_modes` (the caller closes it)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.tri import Triangulation, UniformTriRefiner
+
+    n = model.n_modes if n_modes is None else max(1, min(int(n_modes), model.n_modes))
     p = model.mesh.points
     # the true (quintic) shape, evaluated on a refined triangulation of the mesh
     fine = UniformTriRefiner(Triangulation(p[:, 0], p[:, 1], model.mesh.triangles)).refine_triangulation(subdiv=2)
     phi = model.evaluate(np.column_stack([fine.x, fine.y])).phi
     fine = Triangulation(fine.x * 1e3, fine.y * 1e3, fine.triangles)
-    cols = min(n, 3)
-    rows = int(np.ceil(n / cols))
     extent = np.ptp(p, axis=0)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols * max(extent[0] / extent[1], 0.4) + 1, 3.4 * rows),
-                             squeeze=False)
+    aspect = float(extent[0] / extent[1])  # panel width / height
+    rows, cols = mode_grid(n, aspect)
+    # panel size [in]: the longer side 3.2 in, at least 1.7 in wide (the title), the figure <= 13 in wide
+    width = min(max(3.2 * min(aspect, 1.0), 1.7), 13.0 / cols)
+    height = width / aspect
+    fig, axes = plt.subplots(rows, cols, figsize=(cols * (width + 0.55) + 0.3, rows * (height + 0.75) + 0.4),
+                             squeeze=False, sharex=True, sharey=True, layout="constrained")
     le = model.mesh.leading_edge
     for k, ax in enumerate(axes.flat):
         if k >= n:
@@ -62,11 +93,12 @@ def plot_modes(model: ModalModel, path: str | os.PathLike, n_modes: int | None =
         for a, b in le:
             ax.plot(p[[a, b], 0] * 1e3, p[[a, b], 1] * 1e3, "b-", lw=2.5)
         ax.set_aspect("equal")
-        ax.set_title(f"mode {k + 1}: {model.frequencies_hz[k]:.1f} Hz")
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
+        ax.set_title(f"mode {k + 1}\n{model.frequencies_hz[k]:.4g} Hz", fontsize=9)
+        ax.tick_params(labelsize=8)
+        if k % cols == 0:
+            ax.set_ylabel("y [mm]", fontsize=9)
+        if k + cols >= n:
+            ax.set_xlabel("x [mm]", fontsize=9)
+            ax.xaxis.set_tick_params(labelbottom=True)
     fig.suptitle("red +, black -, green: nodal line, blue: clamped edge", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig

@@ -19,6 +19,7 @@ trip is bit-for-bit.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -29,7 +30,7 @@ from functools import cached_property
 import numpy as np
 
 from .material import ElementField, NodalField, PlateMaterial
-from .mesh_io import PlanarMesh
+from .mesh_io import PlanarMesh, check_triangle_mesh
 from .plate import (ElementName, Scaling, assemble_plate, check_fields, clamp_transform, make_basis,
                     n_free_dofs, solve_modes)
 
@@ -46,6 +47,10 @@ class ModeSample:
     phi: np.ndarray  # [kg^-1/2]
     dphi_dx: np.ndarray  # [kg^-1/2 m^-1]
     dphi_dy: np.ndarray  # [kg^-1/2 m^-1]
+    #: second derivatives [kg^-1/2 m^-2], only with ``evaluate(points, second=True)`` (else None)
+    d2phi_dx2: np.ndarray | None = None
+    d2phi_dy2: np.ndarray | None = None
+    d2phi_dxdy: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,7 +130,7 @@ class ModalModel:
             cache[key] = self._build_shape_function_matrices(xy)
         return cache[key]
 
-    def _build_shape_function_matrices(self, xy: np.ndarray) -> tuple:
+    def _build_shape_function_matrices(self, xy: np.ndarray, second: bool = False) -> tuple:
         from scipy.sparse import coo_matrix
 
         ref = self.scaling.to_reference(xy).T  # (2, n)
@@ -135,6 +140,11 @@ class ModalModel:
         values, gx, gy = [], [], []
         for k in range(basis.Nbfun):
             f = basis.elem.gbasis(basis.mapping, X, k, tind=cells)[0]
+            if second:  # (value, grad) slots reused for (xx, yy), xy of the Hessian
+                values.append(f.hess[0, 0][:, 0])
+                gx.append(f.hess[1, 1][:, 0])
+                gy.append(f.hess[0, 1][:, 0])
+                continue
             values.append(np.asarray(f)[:, 0])
             gx.append(f.grad[0][:, 0])
             gy.append(f.grad[1][:, 0])
@@ -146,15 +156,40 @@ class ModalModel:
         def matrix(data, scale=1.0):
             return coo_matrix((np.concatenate(data) * scale, (rows, cols)), shape=shape).tocsr()
 
+        if second:
+            return matrix(values, L**-2), matrix(gx, L**-2), matrix(gy, L**-2)
         return matrix(values), matrix(gx, 1.0 / L), matrix(gy, 1.0 / L)
 
-    def evaluate(self, points) -> ModeSample:
-        """φ_k, ∂φ_k/∂x, ∂φ_k/∂y at ``points`` (n, 2) [m] in the wing frame.
+    def second_derivative_matrices(self, points) -> tuple:
+        """Sparse (n_points, n_dofs) matrices giving ∂²/∂x², ∂²/∂y², ∂²/∂x∂y of a DOF vector at ``points``.
+
+        The curvatures κ = ∇∇w of the plate (Kirchhoff: surface strain ε = -z κ). Argyris shapes are
+        C¹ everywhere and C² at the mesh nodes (the second derivatives are nodal DOFs), so at a node
+        the result does not depend on the triangle; elsewhere on an edge it is the value of one of
+        the two triangles. Morley's second derivatives are constant per triangle. Cached like
+        :meth:`shape_function_matrices`.
+        """
+        xy = _as_points(points)
+        key = b"hess" + xy.tobytes()
+        cache = self._shape_function_cache
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = self._build_shape_function_matrices(xy, second=True)
+        return cache[key]
+
+    def evaluate(self, points, second: bool = False) -> ModeSample:
+        """φ_k, ∂φ_k/∂x, ∂φ_k/∂y (and with ``second=True`` ∂²φ_k/∂x², ∂²φ_k/∂y², ∂²φ_k/∂x∂y) at
+        ``points`` (n, 2) [m] in the wing frame.
 
         Returns a :class:`ModeSample` of (n, n_modes) arrays. Points must lie on the wing.
         """
         P, Px, Py = self.shape_function_matrices(points)
-        return ModeSample(P @ self.dofs, Px @ self.dofs, Py @ self.dofs)
+        if not second:
+            return ModeSample(P @ self.dofs, Px @ self.dofs, Py @ self.dofs)
+        Pxx, Pyy, Pxy = self.second_derivative_matrices(points)
+        return ModeSample(P @ self.dofs, Px @ self.dofs, Py @ self.dofs,
+                          Pxx @ self.dofs, Pyy @ self.dofs, Pxy @ self.dofs)
 
     def scaled(self, frequency_factor: float = 1.0, mass_factor: float = 1.0) -> "ModalModel":
         """The same wing with every natural frequency times ``frequency_factor`` and its mass (the
@@ -393,50 +428,186 @@ def save(model: ModalModel, path: str | os.PathLike) -> str:
         "stiffness_error": model.stiffness_error, "scaling_length": model.scaling.length,
         "info": model.info,
     }
+    if os.path.isdir(path):
+        raise ValueError(f"cannot write the modal model to {path!r}: it is a folder")
     tmp = path + ".tmp.npz"
-    np.savez(
-        tmp, header=np.array(json.dumps(header)), points=model.mesh.points,
-        triangles=model.mesh.triangles, leading_edge=model.mesh.leading_edge,
-        scaling_origin=model.scaling.origin, omega=model.omega, dofs=model.dofs, a=model.a, b=model.b,
-        center_of_mass=model.center_of_mass, inertia=model.inertia, **arrays_t, **arrays_r,
-    )
-    os.replace(tmp, path)
+    try:
+        np.savez(
+            tmp, header=np.array(json.dumps(header)), points=model.mesh.points,
+            triangles=model.mesh.triangles, leading_edge=model.mesh.leading_edge,
+            scaling_origin=model.scaling.origin, omega=model.omega, dofs=model.dofs, a=model.a, b=model.b,
+            center_of_mass=model.center_of_mass, inertia=model.inertia, **arrays_t, **arrays_r,
+        )
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise
     return path
 
 
+#: The arrays every modal model file holds: name -> (number of dimensions, size of each axis: an int,
+#: a name bound by the first array that has it, or None for any).
+_ARRAYS = {
+    "points": (2, ("n_nodes", 2)), "triangles": (2, ("n_triangles", 3)), "leading_edge": (2, (None, 2)),
+    "scaling_origin": (1, (2,)), "omega": (1, ("n_modes",)), "dofs": (2, ("n_dofs", "n_modes")),
+    "a": (2, ("n_modes", 3)), "b": (2, ("n_modes", 3)), "center_of_mass": (1, (3,)), "inertia": (2, (3, 3)),
+}
+#: The header entries: name -> what it must be.
+_HEADER = {"element": "'argyris' or 'morley'", "material": "an object", "mass": "a positive number",
+           "orthonormality_error": "a number", "stiffness_error": "a number",
+           "scaling_length": "a positive number", "info": "an object"}
+
+
+def _n_dofs(mesh: PlanarMesh, element: str) -> int:
+    """DOFs of the element on the mesh: Argyris 6 per node + 1 per edge, Morley 1 per node + 1 per edge."""
+    n_edges = len(np.unique(np.sort(mesh.triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0))
+    return (6 if element == "argyris" else 1) * mesh.n_nodes + n_edges
+
+
+def _read_npz(path: str) -> dict:
+    """The arrays of an ``.npz`` file, or ValueError in our words (numpy's can quote the file)."""
+    import zipfile
+
+    with open(path, "rb") as f:
+        magic = f.read(6)
+    if magic.startswith(b"\x93NUMPY"):
+        raise ValueError("it is a single NumPy array (.npy), not an .npz archive")
+    if not magic.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+        raise ValueError("it is not an .npz archive (no zip signature)")
+    try:
+        f = np.load(path, allow_pickle=False)
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise ValueError(f"a damaged .npz archive ({type(exc).__name__})") from None
+    data = {}
+    with f:
+        for name in f.files:
+            try:
+                data[name] = f[name]
+            except MemoryError:
+                raise ValueError(f"array {name!r} is larger than the memory") from None
+            except Exception as exc:  # zipfile, zlib and numpy's header parser raise many types
+                raise ValueError(f"array {name!r} cannot be read ({type(exc).__name__})") from None
+    return data
+
+
+def _checked_arrays(data: dict) -> dict:
+    """The model's arrays with their shapes and types checked against each other (ValueError)."""
+    sizes: dict[str, int] = {}
+    out = {}
+    for name, (ndim, axes) in _ARRAYS.items():
+        if name not in data:
+            raise ValueError(f"the array {name!r} is missing")
+        arr = data[name]
+        integer = name in ("triangles", "leading_edge")
+        kinds = "iu" if integer else "iuf"
+        if arr.dtype.kind not in kinds or arr.ndim != ndim:
+            raise ValueError(f"the array {name!r} must be {ndim}-D {'integer' if integer else 'real'}, got a "
+                             f"{arr.ndim}-D array of {arr.dtype}")
+        for axis, (size, expected) in enumerate(zip(arr.shape, axes)):
+            if isinstance(expected, str):
+                expected = sizes.setdefault(expected, size)
+            if expected is not None and size != expected:
+                raise ValueError(f"the array {name!r} has shape {arr.shape}: axis {axis} must have {expected} "
+                                 "entries to match the other arrays")
+        if not integer and not np.isfinite(arr).all():
+            raise ValueError(f"the array {name!r} has non-finite values")
+        out[name] = arr
+    if sizes["n_modes"] < 1 or np.any(out["omega"] <= 0):
+        raise ValueError("the natural frequencies ('omega') must be positive")
+    return out
+
+
 def load(path: str | os.PathLike) -> ModalModel:
-    """Read a model written by :func:`save`. Raises ValueError for a file of another kind."""
+    """Read a model written by :func:`save`.
+
+    Raises ValueError, one line naming the file, for a missing file, a file of another kind, or a
+    model file that is incomplete or inconsistent (checked before anything uses it); the message
+    never repeats the file's content.
+    """
     path = os.fspath(path)
+    if os.path.isdir(path):
+        raise ValueError(f"{path!r} is a folder, not a modal model file")
     if not os.path.isfile(path):
         raise ValueError(f"modal model file not found: {path!r}")
     try:
-        with np.load(path, allow_pickle=False) as f:
-            data = {k: f[k] for k in f.files}
-        header = json.loads(str(data["header"]))
-    except Exception as exc:
-        raise ValueError(f"{path!r} is not a flapwing modal model file ({type(exc).__name__}: {exc})") from None
-    if header.get("format") != FORMAT:
-        raise ValueError(f"{path!r} is not a flapwing modal model file (format {header.get('format')!r})")
+        data = _read_npz(path)
+    except ValueError as exc:
+        raise ValueError(f"{path!r} is not a flapwing modal model file: {exc}") from None
+    except MemoryError:
+        raise ValueError(f"{path!r} is not a flapwing modal model file: it is larger than the memory") from None
+    header = data.get("header")
+    if header is None or header.dtype.kind != "U" or header.ndim != 0:
+        raise ValueError(f"{path!r} is not a flapwing modal model file (no header)")
+    try:
+        header = json.loads(str(header))
+    except (ValueError, RecursionError):
+        raise ValueError(f"{path!r} is not a flapwing modal model file (its header is not JSON)") from None
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        found = header.get("format") if isinstance(header, dict) else None
+        raise ValueError(f"{path!r} is not a flapwing modal model file (format {str(found)[:40]!r})")
     if header.get("version") != FORMAT_VERSION:
-        raise ValueError(f"{path!r}: unsupported modal model version {header.get('version')!r}, expected {FORMAT_VERSION}")
+        raise ValueError(f"{path!r}: unsupported modal model version {str(header.get('version'))[:20]!r}, "
+                         f"expected {FORMAT_VERSION}")
+    try:
+        return _model_from(data, header)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{path!r}: damaged or incomplete modal model file: {exc}") from None
+
+
+def _model_from(data: dict, header: dict) -> ModalModel:
+    for name in _HEADER:
+        if name not in header:
+            raise ValueError(f"the header has no {name!r}")
+    element, mat, info = header["element"], header["material"], header["info"]
+    if element not in ("argyris", "morley"):
+        raise ValueError(f"the header's 'element' must be 'argyris' or 'morley', got {str(element)[:40]!r}")
+    if not isinstance(mat, dict) or not isinstance(info, dict):
+        raise ValueError("the header's 'material' and 'info' must be objects")
+    scalars = {}
+    for name in ("mass", "orthonormality_error", "stiffness_error", "scaling_length"):
+        v = header[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or \
+                (name in ("mass", "scaling_length") and v <= 0):
+            raise ValueError(f"the header's {name!r} must be {_HEADER[name]}, got {str(v)[:40]!r}")
+        scalars[name] = v
+    arrays = _checked_arrays(data)
+    for name in ("youngs_modulus", "poisson_ratio", "thickness", "density"):
+        if name not in mat:
+            raise ValueError(f"the header's 'material' has no {name!r}")
+    mesh = PlanarMesh(arrays["points"], arrays["triangles"], arrays["leading_edge"])
+    check_triangle_mesh(mesh.points, mesh.triangles, source="the mesh")
+    le = mesh.leading_edge
+    if len(le) == 0 or le.min() < 0 or le.max() >= mesh.n_nodes:
+        raise ValueError(f"the leading edge must be node pairs in [0, {mesh.n_nodes - 1}]")
+    n_dofs = _n_dofs(mesh, element)
+    if arrays["dofs"].shape[0] != n_dofs:
+        raise ValueError(f"the mode shapes ('dofs') have {arrays['dofs'].shape[0]} rows; the {element} element on "
+                         f"this mesh has {n_dofs} DOFs")
 
     def material_value(name):
-        v = header["material"][name]
+        v = mat[name]
         if isinstance(v, dict):
-            cls = NodalField if v["field"] == "nodal" else ElementField
-            return cls(data[f"material_{name}"])
-        return float(v)
+            kind, key = v.get("field"), f"material_{name}"
+            if kind not in ("nodal", "element") or key not in data:
+                raise ValueError(f"the {name} field is incomplete (kind {str(kind)[:20]!r}, array {key!r})")
+            field_ = (NodalField if kind == "nodal" else ElementField)(data[key])
+            expected = mesh.n_nodes if kind == "nodal" else mesh.n_triangles
+            if field_.values.size != expected:
+                raise ValueError(f"the {name} field has {field_.values.size} values for {expected} "
+                                 f"{'nodes' if kind == 'nodal' else 'triangles'}")
+            return field_
+        return v
 
     material = PlateMaterial(
-        youngs_modulus=header["material"]["youngs_modulus"], poisson_ratio=header["material"]["poisson_ratio"],
+        youngs_modulus=mat["youngs_modulus"], poisson_ratio=mat["poisson_ratio"],
         thickness=material_value("thickness"), density=material_value("density"),
     )
-    mesh = PlanarMesh(data["points"], data["triangles"], data["leading_edge"])
     return ModalModel(
-        mesh=mesh, material=material, element=header["element"],
-        scaling=Scaling(data["scaling_origin"], header["scaling_length"]),
-        omega=data["omega"], dofs=data["dofs"], a=data["a"], b=data["b"], mass=header["mass"],
-        center_of_mass=data["center_of_mass"], inertia=data["inertia"],
-        orthonormality_error=header["orthonormality_error"], stiffness_error=header["stiffness_error"],
-        info=header["info"],
+        mesh=mesh, material=material, element=element,
+        scaling=Scaling(arrays["scaling_origin"], scalars["scaling_length"]),
+        omega=arrays["omega"], dofs=arrays["dofs"], a=arrays["a"], b=arrays["b"], mass=scalars["mass"],
+        center_of_mass=arrays["center_of_mass"], inertia=arrays["inertia"],
+        orthonormality_error=scalars["orthonormality_error"], stiffness_error=scalars["stiffness_error"],
+        info=info,
     )

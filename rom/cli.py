@@ -1,9 +1,11 @@
 """The ``flapwing`` command line: ``mesh``, ``modes`` (:mod:`modal.cli`), ``fly``, ``sweep`` and ``run``.
 
-Every command checks its input before any long computation and exits with status 2 and one
-``flapwing: error: ...`` line on bad input (3 when a flight diverges). With ``--json`` a command
-prints exactly one JSON object on stdout; logs go to stderr. Angles on the command line are in
-degrees (``_deg``), everything else SI.
+Every command checks its input before any long computation. Every failure is one line
+``flapwing: error: ...`` naming the file or option, exit status 2 (3 when a flight diverges, 130
+after an interruption), never a traceback. Outputs are all or nothing: written next to their place
+and moved in when complete; an existing output is refused unless ``--overwrite`` is given
+(:mod:`modal.cli`). With ``--json`` a command prints exactly one JSON object on stdout; logs go to
+stderr. Angles on the command line are in degrees (``_deg``), everything else SI.
 """
 
 from __future__ import annotations
@@ -11,13 +13,15 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, check_material_arguments,
-                                modal_model, positive_int, write_outputs)
+from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, add_overwrite_option,
+                                check_material_arguments, check_output_folder, modal_model, output_folder,
+                                positive_int, refuse_inputs_inside, write_outputs)
 
 from .models import MODELS
 
@@ -29,28 +33,56 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
     output options of a flight."""
     from .config import add_cli_options
 
+    from .outputs import add_output_options
+
     add_cli_options(p)
     p.add_argument("--vacuum", action="store_const", const="vacuum", dest="model",
                    help="no aerodynamic loads (structure and inertia only): the same as --model vacuum")
-    p.add_argument("--no-plots", action="store_true", help="write the summary and history only")
+    o = p.add_argument_group("outputs")
+    o.add_argument("--no-plots", action="store_true", help="write the summary, history and data files only")
+    o.add_argument("--no-resolution-check", action="store_true",
+                   help="skip the half-resolution rerun whose change the summary reports as 'resolution_check'")
+    add_output_options(o)
 
 
 def _flight_inputs(args):
-    """The run configuration and everything a flight needs, validated before it runs."""
+    """The run configuration, everything a flight needs and its probes, validated before it runs."""
     from .config import config_from_cli
+    from .outputs import check_output_options
 
     config = config_from_cli(args)
-    return config, config.inputs()
+    return config, config.inputs(), check_output_options(args)
+
+
+def _relocated(value, stage: Path, out: Path):
+    """``value`` (a summary) with every path inside the temporary folder ``stage`` moved to ``out``."""
+    if isinstance(value, str) and (value == str(stage) or value.startswith(str(stage) + os.sep)):
+        return str(out) + value[len(str(stage)):]
+    if isinstance(value, dict):
+        return {k: _relocated(v, stage, out) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_relocated(v, stage, out) for v in value)
+    return value
 
 
 def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
-    config, built = inputs
+    from .config import resolution_check
+    from .outputs import check_probes, write_flight_outputs
+
+    config, built, probes = inputs
     if config.retain > model.n_modes:
         raise ValueError(f"--retain {config.retain} exceeds the {model.n_modes} modes in the modal model")
+    if probes:
+        check_probes(model, probes)  # on the wing, before the flight
     out.mkdir(parents=True, exist_ok=True)
     result = config.fly(model, built)
     summary = result.summary()
+    if not args.no_resolution_check:
+        summary["resolution_check"] = resolution_check(config, model, result)
     summary["history"] = result.save_history(out / "history.csv")
+    extra = write_flight_outputs(model, result, built[0], args, out, label)
+    summary.update({k: v for k, v in extra.items() if k != "files"})
+    summary["outputs"] = extra["files"]
     if not args.no_plots:
         from .plots import write_flight_plots
 
@@ -61,11 +93,15 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
 def _cmd_fly(args) -> dict:
     from flapwing.modal import load
 
+    out = check_output_folder(args.output, args.overwrite)
+    if args.overwrite:
+        refuse_inputs_inside(out, **{"the modal model": args.modes, "--kinematics": args.kinematics})
     inputs = _flight_inputs(args)  # all checks before loading anything heavy
     model = load(args.modes)
-    out = Path(args.output)
-    summary = {"modal_model": args.modes, **_fly_and_write(model, args, inputs, out, args.model)}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with output_folder(args.output, args.overwrite) as stage:  # all files or none
+        summary = {"modal_model": args.modes, **_fly_and_write(model, args, inputs, stage, args.model)}
+        summary = _relocated(summary, stage, out)
+        (stage / "summary.json").write_text(json.dumps(summary, indent=2))
     summary["summary"] = str(out / "summary.json")
     return summary
 
@@ -74,21 +110,29 @@ def _cmd_run(args) -> dict:
     """The default job: the shipped default wing's modes, then a DBET flight; summary and plots."""
     from flapwing import meshes
 
+    out = check_output_folder(args.output, args.overwrite)
+    if args.overwrite:
+        refuse_inputs_inside(out, **{"--kinematics": args.kinematics, "--thickness-field": args.thickness_field,
+                                     "--density-field": args.density_field})
     inputs = _flight_inputs(args)
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     args.mesh = str(meshes.path(meshes.DEFAULT))
-    model = modal_model(args)
-    files = write_outputs(model, str(out / "modes.npz"), str(out / "modes.vtu"), str(out / "modes.png"))
-    flight = _fly_and_write(model, args, inputs, out, args.model)
-    summary = {"wing": meshes.DEFAULT, "mesh": args.mesh, "modes": {**model.summary(), **files}, "flight": flight}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    with output_folder(args.output, args.overwrite) as stage:  # all files or none
+        model = modal_model(args)
+        files = write_outputs(model, str(stage / "modes.npz"), str(stage / "modes.vtu"), str(stage / "modes.png"))
+        flight = _fly_and_write(model, args, inputs, stage, args.model)
+        summary = {"wing": meshes.DEFAULT, "mesh": args.mesh, "modes": {**model.summary(), **files},
+                   "flight": flight}
+        summary = _relocated(summary, stage, out)
+        (stage / "summary.json").write_text(json.dumps(summary, indent=2))
     summary["summary"] = str(out / "summary.json")
     return summary
 
 
 def _cmd_sweep(args) -> dict:
-    from .sweep import expand, load_spec, paper_study, run_sweep
+    """Run or resume a sweep; every check runs before anything does. Ctrl-C or SIGTERM raises
+    :class:`~.sweep.SweepInterrupted`, a KeyboardInterrupt whose one line says how many cases are
+    done and to run again to resume (exit status 130)."""
+    from .sweep import MAX_CASES, load_spec, paper_study, run_sweep
 
     if args.spec == "paper":
         spec = paper_study()
@@ -96,16 +140,23 @@ def _cmd_sweep(args) -> dict:
     else:
         spec = load_spec(args.spec)
         if args.model:
-            spec.setdefault("base", {})["model"] = args.model
-    expand(spec)  # every check before anything runs
-    workers = args.workers
-    summary = run_sweep(spec, args.output, workers=workers, scheduler=args.scheduler,
-                        progress=False if args.json else None)
+            if not isinstance(spec, dict) or not isinstance(spec.setdefault("base", {}), dict):
+                raise ValueError(f"sweep spec {args.spec!r} must be a mapping with a 'base' mapping")
+            spec["base"]["model"] = args.model
+    summary = run_sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler,
+                        progress=False if args.json else None, max_cases=args.max_cases or MAX_CASES)
     return summary.to_dict()
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``flapwing: error: ...`` (and where to find the usage), exit 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"flapwing: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="flapwing", description="Flapping flexible insect wings: plate modes and reduced-order models.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -115,6 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("modes", help="modal model file written by `flapwing modes` (.npz)")
     add_flight_options(pf)
     pf.add_argument("-o", "--output", required=True, help="output folder")
+    add_overwrite_option(pf, "output folder (replaced whole)")
     pf.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     pf.set_defaults(func=_cmd_fly)
 
@@ -125,6 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--workers", type=positive_int, help="local worker processes (default: all cores)")
     ps.add_argument("--scheduler", metavar="ADDRESS",
                     help="run on a Dask cluster at ADDRESS (tcp://host:port), or 'local' for a LocalCluster")
+    ps.add_argument("--max-cases", type=positive_int, metavar="N",
+                    help="refuse a sweep of more than N cases (default 1000000: about 1 kB per case in memory "
+                         "and in sweep.json)")
     ps.add_argument("--json", action="store_true", help="print one JSON object on stdout (no progress bar)")
     ps.set_defaults(func=_cmd_sweep)
 
@@ -132,6 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_material_options(pr, PAPER_WING)
     add_flight_options(pr)
     pr.add_argument("-o", "--output", default="flapwing-output", help="output folder (default flapwing-output)")
+    add_overwrite_option(pr, "output folder (replaced whole)")
     pr.set_defaults(func=_cmd_run)
     return parser
 
@@ -147,6 +203,13 @@ def _print(result: dict, indent: str = "") -> None:
             print(f"{indent}{key}: {value}")
 
 
+def _one_line(exc: BaseException) -> str:
+    """An exception's message on one line (a multi-line message's lines joined with '; ')."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return "".join(line + ("" if i == len(lines) - 1 else " " if line.endswith(":") else "; ")
+                   for i, line in enumerate(lines))
+
+
 def main(argv: list[str] | None = None) -> int:
     from .flight import DivergenceError
 
@@ -158,11 +221,22 @@ def main(argv: list[str] | None = None) -> int:
         check_material_arguments(parser, args)
     try:
         result = args.func(args)
+    except KeyboardInterrupt as exc:  # a sweep's says how to resume
+        print(f"flapwing: {_one_line(exc) or 'interrupted'}", file=sys.stderr)
+        return 130
     except DivergenceError as exc:
-        print(f"flapwing: error: {exc}", file=sys.stderr)
+        print(f"flapwing: error: {_one_line(exc)}", file=sys.stderr)
         return 3
+    except MemoryError as exc:
+        print(f"flapwing: error: out of memory{': ' + _one_line(exc) if str(exc) else ''}", file=sys.stderr)
+        return 2
     except (ValueError, TypeError, OSError) as exc:
-        print(f"flapwing: error: {exc}", file=sys.stderr)
+        print(f"flapwing: error: {_one_line(exc) or type(exc).__name__}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # the last resort: still one line, never a traceback
+        log.debug("internal error", exc_info=True)
+        print(f"flapwing: error: internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (please report)",
+              file=sys.stderr)
         return 2
     if args.json:
         print(json.dumps(result))

@@ -21,20 +21,19 @@ So a new option is one new field here (and its use in :meth:`FlightConfig.aero_p
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from .blade_element import REFERENCES, THETA_MODES, DBETParameters
 from .integrator import FlightSettings
-from .kinematics import TABLE_I, Kinematics, kinematics_from_dict
+from .kinematics import TABLE_I, Kinematics, read_kinematics
 from .models import MODELS
 from .structure import PAPER_DAMPING, PAPER_RETAINED_MODES
 from .uvlm2d import UVLMParameters
+from .uvlm3d import UVLM3DParameters
 
 
 @dataclass(frozen=True)
@@ -134,6 +133,20 @@ class FlightConfig:
                                  _A)
     cutoff: float = _option(UVLMParameters.cutoff, "positive", "UVLM vortex cut-off radius as a fraction of the "
                             f"local chord (default {UVLMParameters.cutoff:g})", _A)
+    chordwise_panels: int = _option(UVLM3DParameters.chordwise_panels, "positive_int", "uvlm3d chordwise panels "
+                                    f"(default {UVLM3DParameters.chordwise_panels})", _A)
+    spanwise_panels: int = _option(UVLM3DParameters.spanwise_panels, "positive_int", "uvlm3d spanwise panels "
+                                   f"(default {UVLM3DParameters.spanwise_panels})", _A)
+    core_radius: float = _option(UVLM3DParameters.core_radius, "positive", "uvlm3d vortex core radius (Vatistas "
+                                 f"n = 2) as a fraction of the mean chord (default {UVLM3DParameters.core_radius:g})", _A)
+    wake_length: int | None = _option(None, "optional_positive_int", "uvlm3d wake rows kept, newest first "
+                                      "(default: all)", _A)
+    freestream_speed: float = _option(0.0, "non_negative", "uvlm3d uniform free stream [m/s] in the inertial frame "
+                                      "(default 0: hover)", _A)
+    freestream_azimuth_deg: float = _option(0.0, "finite", "uvlm3d free-stream direction in the inertial Y-Z plane "
+                                            "from +Y towards +Z [deg] (default 0)", _A)
+    freestream_elevation_deg: float = _option(0.0, "finite", "uvlm3d free-stream direction towards +X (down, as "
+                                              "lift is -F_X) [deg] (default 0)", _A)
     retain: int = _option(PAPER_RETAINED_MODES, "positive_int",
                           f"modes retained in the flight (default {PAPER_RETAINED_MODES}, as the paper)", _S)
     damping: float = _option(PAPER_DAMPING, "non_negative", f"modal damping ratio (default {PAPER_DAMPING:g})", _S)
@@ -158,11 +171,7 @@ class FlightConfig:
     def kinematics_signals(self) -> Kinematics:
         """The prescribed roll, pitch and yaw (:class:`rom.kinematics.Kinematics`), radians inside."""
         if self.kinematics is not None:
-            try:
-                spec = json.loads(Path(self.kinematics).read_text())
-            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-                raise ValueError(f"cannot read kinematics file {self.kinematics!r}: {exc}") from None
-            return kinematics_from_dict(spec)
+            return read_kinematics(self.kinematics)
         d = np.deg2rad
         return Kinematics.harmonic(
             self.frequency_hz, d(self.roll_amplitude_deg), d(self.pitch_amplitude_deg), d(self.yaw_amplitude_deg),

@@ -23,9 +23,32 @@ from .models import model_for
 from .structure import PAPER_DAMPING, PAPER_RETAINED_MODES, inertial_moment, modal_acceleration, period_mean
 from .vacuum import Vacuum
 
-__all__ = ["DivergenceError", "FlightResult", "FlightSettings", "fly"]
+__all__ = ["DeflectionPeak", "DivergenceError", "FlightResult", "FlightSettings", "STATION_CHORD_FRACTION", "fly",
+           "station_points"]
 
 log = logging.getLogger(__name__)
+
+#: The root and tip deflection stations are the trailing edge at the innermost and outermost y where
+#: the local chord is at least this fraction of the wing's largest chord: "where the chord is real".
+#: On the rectangle (and any wing whose end sections are wide) they are the trailing-edge corners
+#: y = 0 and y = L of the paper's Fig. 7, unchanged; on a rounded or pointed tip the mesh's extreme y
+#: is a point of the clamped leading edge (W = 0), and a fixed span fraction (e.g. 95 %) still has
+#: a small chord there (W ∝ chord², so ~1 % of the wing's peak on a pointed taper).
+STATION_CHORD_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class DeflectionPeak:
+    """The largest |W| over the wing (the mesh nodes) in the last wingbeat, signed value and where.
+
+    value [m] (signed W there), x, y [m] (wing frame), time [s], t_over_T [-] (within the wingbeat).
+    """
+
+    value: float
+    x: float
+    y: float
+    time: float
+    t_over_T: float
 
 
 class DivergenceError(RuntimeError):
@@ -36,7 +59,11 @@ class DivergenceError(RuntimeError):
 class FlightResult:
     """Histories of the last wingbeat (n_t samples) and the run's bookkeeping. SI units.
 
-    time (n_t,) [s]; q, dq, ddq (n_t, n_modes); deflection_te_root, deflection_te_tip (n_t,) [m];
+    time (n_t,) [s]; q, dq, ddq (n_t, n_modes); deflection_te_root, deflection_te_tip (n_t,) [m]: W
+    at the trailing edge of the root and tip stations ``stations`` (2, 2) [m] (rows root, tip; columns
+    x, y; :func:`station_points`: the innermost and outermost y where the chord is half the largest
+    chord, y = 0 and L on a rectangle; before issue 10 always the mesh's extreme y, which on a pointed
+    tip is on the clamped leading edge); ``peak`` the largest |W| over the wing (:class:`DeflectionPeak`);
     force_wing (n_t, 3) aerodynamic force on the wing, wing frame [N]; force_inertial (n_t, 3)
     the same in the inertial frame [N]; moment_inertial M_0, moment_aero, moment_total (n_t, 3)
     about O, wing frame [N m]; power M_total · Ω (n_t,) [W]; omega_wing (n_t, 3) [rad/s];
@@ -63,6 +90,8 @@ class FlightResult:
     period: float
     model: str
     info: dict = field(default_factory=dict)
+    stations: np.ndarray | None = None
+    peak: DeflectionPeak | None = None
 
     def summary(self) -> dict:
         """The JSON summary of ``flapwing fly`` (SI units)."""
@@ -70,6 +99,7 @@ class FlightResult:
             "model": self.model,
             "tip_te_peak_deflection_m": float(np.abs(self.deflection_te_tip).max()),
             "root_te_peak_deflection_m": float(np.abs(self.deflection_te_root).max()),
+            **self._deflection_summary(),
             "peak_wing_force_n": np.abs(self.force_wing).max(axis=0).tolist(),
             "mean_inertial_force_n": period_mean(self.force_inertial).tolist(),
             "mean_lift_n": float(-period_mean(self.force_inertial)[0]),
@@ -85,6 +115,19 @@ class FlightResult:
             "flapping_frequency_hz": 1.0 / self.period,
             **self.info,
         }
+
+    def _deflection_summary(self) -> dict:
+        out = {}
+        if self.stations is not None:
+            out.update({"root_station_m": self.stations[0].tolist(), "tip_station_m": self.stations[1].tolist(),
+                        "root_station_y_m": float(self.stations[0, 1]), "tip_station_y_m": float(self.stations[1, 1]),
+                        "station_chord_fraction": STATION_CHORD_FRACTION})
+        if self.peak is not None:
+            p = self.peak
+            out.update({"peak_deflection_m": abs(p.value), "peak_deflection_signed_m": p.value,
+                        "peak_deflection_x_m": p.x, "peak_deflection_y_m": p.y, "peak_deflection_time_s": p.time,
+                        "peak_deflection_t_over_T": p.t_over_T})
+        return out
 
     def table(self) -> tuple[list[str], np.ndarray]:
         """Column names and the (n_t, n_columns) array written by :meth:`save_history`."""
@@ -125,7 +168,8 @@ def flight_result(model, setup: FlightSetup, settings: FlightSettings, loop: Loo
     m0 = inertial_moment(s, W, dW, hist_q, hist_dq, ddq)
     m_total = m0 - m_aero
     rot = kinematics.rotation(np.arange(n_steps) * dt)
-    phi_te = model.evaluate(_trailing_edge_points(model)).phi[:, :s.n_modes]
+    stations = station_points(model)
+    phi_te = model.evaluate(stations).phi[:, :s.n_modes]
     return FlightResult(
         time=t_out, q=hist_q.copy(), dq=hist_dq.copy(), ddq=ddq,
         deflection_te_root=hist_q @ phi_te[0], deflection_te_tip=hist_q @ phi_te[1],
@@ -135,7 +179,24 @@ def flight_result(model, setup: FlightSetup, settings: FlightSettings, loop: Loo
         wingbeats_run=run, converged=bool(changes[run - 1] < settings.tolerance), seconds=loop.seconds,
         period=period, model=label,
         info={"n_modes": s.n_modes, "substeps": setup.n_sub, "steps_per_wingbeat": n_steps, **info},
+        stations=stations, peak=deflection_peak(model, t_out, hist_q, period),
     )
+
+
+def deflection_peak(model, time: np.ndarray, q: np.ndarray, period: float) -> DeflectionPeak:
+    """The largest |W| = |Σ_k φ_k(node) q_k(t)| over the mesh nodes and the samples ``time`` (n_t,) [s]
+    of the modal coordinates ``q`` (n_t, n_modes), with its node and time (first of equal maxima).
+
+    Nodes, not a finer sample: the nodal values are DOFs (no evaluation), and on the shipped meshes
+    the peak of a refined sample exceeds it by much less than the temporal sampling error
+    (``tests/test_stations.py``).
+    """
+    phi = model.nodal_shapes[:, :q.shape[1]]  # (n_nodes, n_modes)
+    w = q @ phi.T  # (n_t, n_nodes) [m]
+    it, node = np.unravel_index(int(np.argmax(np.abs(w))), w.shape)
+    x, y = model.mesh.points[node]
+    return DeflectionPeak(float(w[it, node]), float(x), float(y), float(time[it]),
+                          float((time[it] - time[0]) / period))
 
 
 def fly(model, kinematics: Kinematics, aero=DBETParameters(), *, n_modes: int | None = PAPER_RETAINED_MODES,
@@ -162,12 +223,29 @@ def fly(model, kinematics: Kinematics, aero=DBETParameters(), *, n_modes: int | 
     return flight_result(model, setup, settings, loop, aero_model.name, prepared.info)
 
 
-def _trailing_edge_points(model) -> np.ndarray:
-    """(2, 2) trailing-edge points at the root (smallest y) and the tip (largest y) [m]."""
-    y = model.mesh.points[:, 1]
-    ends = np.array([y.min(), y.max()])
-    _, x_te = model.mesh.chord_sections(ends)
-    return np.column_stack([x_te, ends])
+def station_points(model, chord_fraction: float = STATION_CHORD_FRACTION) -> np.ndarray:
+    """(2, 2) trailing-edge points [m] of the root and tip deflection stations (rows root, tip; columns
+    x, y): the innermost and outermost y where the local chord is ``chord_fraction`` of the largest
+    chord (the mesh's extreme y where the end section is wider), and x the largest x of the planform
+    there (:meth:`modal.PlanarMesh.chord_sections`). The chord is piecewise linear in y between the
+    boundary vertices' y, so the crossings are exact."""
+    mesh = model.mesh
+    if not 0.0 < chord_fraction <= 1.0:
+        raise ValueError(f"chord_fraction must be in (0, 1], got {chord_fraction!r}")
+    yb = np.unique(mesh.points[np.unique(mesh.boundary_edges()), 1])  # (n,) breakpoints, ascending
+    x_le, x_te = mesh.chord_sections(yb)
+    chord = x_te - x_le
+    target = chord_fraction * chord.max()
+    ok = np.flatnonzero(chord >= target * (1.0 - 1e-12))
+
+    def crossing(i, j):  # y between breakpoints i (chord >= target) and j (chord < target)
+        return yb[i] + (target - chord[i]) / (chord[j] - chord[i]) * (yb[j] - yb[i])
+
+    i0, i1 = ok[0], ok[-1]
+    ys = np.array([yb[i0] if i0 == 0 else crossing(i0, i0 - 1),
+                   yb[i1] if i1 == yb.size - 1 else crossing(i1, i1 + 1)])
+    _, x_station = mesh.chord_sections(ys)
+    return np.column_stack([x_station, ys])
 
 
 def _divergence_message(structure, kinematics, status, wingbeat, step, mode, period, dt) -> str:

@@ -67,3 +67,32 @@ def test_wing_forces_show_fy_only_when_nonzero(flight, tmp_path, monkeypatch):
     fake = type("R", (), {"force_wing": r.force_wing + [0.0, 1e-6, 0.0]})()
     plots.plot_wing_forces({"fy": fake}, tmp_path / "b.png")
     assert seen == [2, 3]
+
+
+@pytest.mark.parametrize("n, aspect, grid", [(6, 0.4, (1, 6)), (12, 0.4, (2, 6)), (5, 4.0, (5, 1)), (1, 0.4, (1, 1)),
+                                             (4, 1.0, (2, 2))])
+def test_mode_grid_follows_count_and_aspect(n, aspect, grid):
+    from flapwing.modal.export import mode_grid
+
+    assert mode_grid(n, aspect) == grid
+
+
+@pytest.mark.parametrize("span, chord, n_modes", [(0.05, 0.02, 6), (0.05, 0.02, 12), (0.01, 0.04, 5)])
+def test_mode_titles_fit_and_do_not_collide(span, chord, n_modes):
+    """Issue 10: 'mode 6: 262.6 Hz' ran off the figure; every title inside the figure, none overlapping."""
+    import matplotlib.pyplot as plt
+
+    from flapwing.modal.export import modes_figure
+
+    model = modal.plate_modes(modal.structured_rectangle(span, chord, 4, 6), modal.PlateMaterial(7.3e7, 235.5, 0.17e-3),
+                              n_modes)
+    fig = modes_figure(model)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [ax.title.get_window_extent(renderer) for ax in fig.axes if ax.get_title()]
+    plt.close(fig)
+    assert len(boxes) == n_modes
+    frame = fig.bbox
+    for i, b in enumerate(boxes):
+        assert frame.x0 <= b.x0 and b.x1 <= frame.x1 and b.y1 <= frame.y1
+        assert not any(b.overlaps(c) for c in boxes[i + 1:])
