@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from . import blade_element, uvlm, vacuum
+from . import blade_element, uvlm, uvlm3d, vacuum
 from .aero import MODELS, model_for, register
 
 register(blade_element.MODEL)
 register(uvlm.MODEL)
+register(uvlm3d.MODEL)
 register(vacuum.MODEL)
 
 __all__ = ["MODELS", "model_for", "register"]

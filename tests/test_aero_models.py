@@ -53,9 +53,9 @@ def test_a_toy_model_plugs_into_the_integrator_the_config_and_the_cli(linear_dra
 
 def test_unknown_parameters_and_names_are_refused():
     model = modal.plate_modes(MESH, modal.PlateMaterial(7.3e7, 235.5, 0.17e-3), 2)
-    with pytest.raises(TypeError, match="aero must be one of DBETParameters, UVLMParameters, Vacuum"):
+    with pytest.raises(TypeError, match="aero must be one of DBETParameters, UVLMParameters, .*Vacuum"):
         fly(model, Kinematics.harmonic(), object())
-    with pytest.raises(ValueError, match=r"model = 'cfd', expected one of 'dbet', 'uvlm', 'vacuum'"):
+    with pytest.raises(ValueError, match=r"model = 'cfd', expected one of 'dbet', 'uvlm', .*'vacuum'"):
         FlightConfig(model="cfd")
     with pytest.raises(ValueError, match="already registered"):
         aero.register(aero.AeroModel("dbet", object, 1, tuple, None, None, None, None))
