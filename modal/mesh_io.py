@@ -24,6 +24,7 @@ import logging
 import numbers
 import os
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Sequence, Union
 
@@ -85,8 +86,15 @@ class PlanarMesh:
         return triangle_areas(self.points, self.triangles)
 
     def boundary_edges(self) -> np.ndarray:
-        """(n_boundary_edges, 2) node pairs of edges that belong to one triangle only."""
-        return boundary_edges(self.triangles)
+        """(n_boundary_edges, 2) node pairs of edges that belong to one triangle only (read-only)."""
+        return self._boundary_edges
+
+    @cached_property
+    def _boundary_edges(self) -> np.ndarray:
+        # computed once: chord_sections, which every flight calls several times, needs it
+        edges = boundary_edges(self.triangles)
+        edges.setflags(write=False)
+        return edges
 
     def chord_sections(self, y) -> tuple[np.ndarray, np.ndarray]:
         """Where the line y = const crosses the planform: x of its leading and trailing side.

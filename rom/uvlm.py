@@ -89,8 +89,10 @@ StripKernel = namedtuple("StripKernel", ["y", "width", "x_nodes", "phi_nodes", "
                                          "shed_fraction", "dt", "added_mass"])
 #: The lattice's state: wake (n_b, n_wake, 3) (x, z, Γ) per blade, n_wake (n_b,) in use; gam,
 #: gprev, gprev2 (n_b, N_p) bound strengths now, one and two steps ago; force, points (n_b, N_p, 2)
-#: panel forces per unit span [N/m] and their points; dq1, dq2 (n_modes,) q̇ one and two steps ago.
-StripState = namedtuple("StripState", ["wake", "n_wake", "gam", "gprev", "gprev2", "force", "points", "dq1", "dq2"])
+#: panel forces per unit span [N/m] and their points; dq1, dq2 (n_modes,) q̇ one and two steps ago;
+#: scratch (n_b, 2, N_p, 3) each blade's panel forces and points in 3D, for Eq. 12 and the moment.
+StripState = namedtuple("StripState", ["wake", "n_wake", "gam", "gprev", "gprev2", "force", "points", "dq1", "dq2",
+                                       "scratch"])
 
 
 @njit(cache=True, parallel=True)
@@ -103,6 +105,7 @@ def strip_step(g, st, q, dq, om, step, Q, total):
     dt, rho, shed_fraction = g.dt, g.rho, g.shed_fraction
     wake, n_wakes, gam, gprev, gprev2, force, points = st.wake, st.n_wake, st.gam, st.gprev, st.gprev2, st.force, \
         st.points
+    scratch = st.scratch
     nb, nn = x_nodes.shape
     nm = q.size
     blade_q = np.zeros((nb, nm))
@@ -124,10 +127,10 @@ def strip_step(g, st, q, dq, om, step, Q, total):
                                n_wakes[b], (gam[b], gprev[b], gprev2[b]), step, (force[b], points[b]))
         n_wakes[b] = n_wake
         # the panel forces (fx, 0, fz) of the strip at (px, y_b, pz)
-        f3 = np.zeros((nn - 1, 3))
-        r3 = np.empty((nn - 1, 3))
+        f3, r3 = scratch[b, 0], scratch[b, 1]
         for i in range(nn - 1):
             f3[i, 0] = force[b, i, 0] * width[b]
+            f3[i, 1] = 0.0
             f3[i, 2] = force[b, i, 1] * width[b]
             r3[i, 0] = points[b, i, 0]
             r3[i, 1] = y[b]
@@ -235,7 +238,7 @@ def prepare(model, params: UVLMParameters, setup) -> Prepared:
                          float(params.air_density), float(params.shed_fraction), float(setup.dt), ma)
     state = StripState(np.zeros((nb, params.n_wake, 3)), np.zeros(nb, np.int64), np.zeros((nb, npan)),
                        np.zeros((nb, npan)), np.zeros((nb, npan)), np.zeros((nb, npan, 2)), np.zeros((nb, npan, 2)),
-                       np.zeros(nm), np.zeros(nm))
+                       np.zeros(nm), np.zeros(nm), np.zeros((nb, 2, npan, 3)))
     return Prepared(kernel, state, ma, {"n_blades": params.n_blades, "n_panels": params.n_panels,
                                         "n_wake": params.n_wake, "cutoff": params.cutoff,
                                         "added_mass_diagonal": np.diag(ma).tolist()})
