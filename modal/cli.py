@@ -220,7 +220,8 @@ def modal_model(args):
     else:
         leading_edge = args.leading_edge
     mesh = read_mesh(args.mesh, leading_edge=leading_edge)
-    return plate_modes(mesh, material, n_modes=args.modes, element=args.element)
+    return plate_modes(mesh, material, n_modes=args.modes, element=args.element,
+                       max_memory_gb=getattr(args, "max_memory_gb", 4.0))
 
 
 def output_paths(npz: str | None, vtu: str | None, png: str | None) -> dict[str, str]:
@@ -267,9 +268,14 @@ def _cmd_modes(args) -> dict:
     return {**model.summary(), **write_outputs(model, args.output, args.vtu, args.png)}
 
 
-def add_material_options(p: argparse.ArgumentParser, defaults: dict | None) -> None:
+def add_material_options(p: argparse.ArgumentParser, defaults: dict | None, memory_option: bool = True) -> None:
+    """Mesh, material and modal-analysis options (``memory_option``: add ``--max-memory-gb``, which
+    ``flapwing run`` takes from its flight options instead)."""
     d = defaults or {}
     req = defaults is None
+    if memory_option:
+        p.add_argument("--max-memory-gb", type=positive, default=4.0, metavar="GB",
+                       help="refuse a modal analysis whose estimated memory exceeds this [GiB] (default 4)")
     p.add_argument("--modulus", type=positive, required=req, default=d.get("modulus"),
                    help="Young's modulus E [Pa]" + ("" if req else f" (default {d.get('modulus'):g})"))
     p.add_argument("--poisson", type=finite, default=d.get("poisson", 0.3),

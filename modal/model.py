@@ -299,8 +299,19 @@ def _find_cells(basis, ref: np.ndarray, xy: np.ndarray, tol: float = 1e-9) -> np
     return cells
 
 
+#: Memory of a modal analysis per triangle [bytes]: 75 kB measured (tracemalloc peak of
+#: plate_modes, Argyris, 6 modes, 172 to 8 000 triangles, linear in the count), with a margin for
+#: the sparse factorisation's fill-in, which tracemalloc does not see.
+BYTES_PER_TRIANGLE = 100e3
+
+
+def memory_estimate(mesh: PlanarMesh) -> float:
+    """Bytes :func:`plate_modes` needs for ``mesh`` (:data:`BYTES_PER_TRIANGLE` per triangle)."""
+    return BYTES_PER_TRIANGLE * mesh.n_triangles
+
+
 def plate_modes(mesh: PlanarMesh, material: PlateMaterial, n_modes: int = 6,
-                element: ElementName = "argyris") -> ModalModel:
+                element: ElementName = "argyris", max_memory_gb: float = 4.0) -> ModalModel:
     """Mass-normalised modes of the plate clamped along its leading edge.
 
     Parameters
@@ -309,6 +320,7 @@ def plate_modes(mesh: PlanarMesh, material: PlateMaterial, n_modes: int = 6,
     material : isotropic plate; thickness/density may be fields over the mesh.
     n_modes : number of lowest modes, 1 <= n_modes <= free DOFs.
     element : ``"argyris"`` (default, conforming C¹ quintic) or ``"morley"``.
+    max_memory_gb : refuse, before assembling, a mesh whose :func:`memory_estimate` exceeds this [GiB].
     """
     if not isinstance(mesh, PlanarMesh):
         raise TypeError(f"mesh must be a PlanarMesh (see modal.read_mesh), got {type(mesh).__name__}")
@@ -319,6 +331,14 @@ def plate_modes(mesh: PlanarMesh, material: PlateMaterial, n_modes: int = 6,
     if element not in ("argyris", "morley"):
         raise ValueError(f"element must be 'argyris' or 'morley', got {element!r}")
     check_fields(mesh, material)
+    if isinstance(max_memory_gb, bool) or not isinstance(max_memory_gb, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(max_memory_gb) and max_memory_gb > 0):
+        raise ValueError(f"max_memory_gb must be a positive number [GiB], got {max_memory_gb!r}")
+    need = memory_estimate(mesh)
+    if need > max_memory_gb * 2.0**30:
+        raise ValueError(f"the modal analysis of {mesh.n_triangles} triangles would need about {need / 2.0**30:.3g} GiB, "
+                         f"above the limit of {max_memory_gb:g} GiB (--max-memory-gb): use a coarser mesh "
+                         "(--size) or raise the limit")
     n_free = n_free_dofs(mesh, element)
     if n_modes > n_free:
         raise ValueError(

@@ -184,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     ps.set_defaults(func=_cmd_sweep)
 
     pr = sub.add_parser("run", help="the default job: modes of the shipped default wing, then a DBET flight")
-    add_material_options(pr, PAPER_WING)
+    add_material_options(pr, PAPER_WING, memory_option=False)
     add_flight_options(pr)
     pr.add_argument("-o", "--output", default="flapwing-output", help="output folder (default flapwing-output)")
     add_overwrite_option(pr, "output folder (replaced whole)")

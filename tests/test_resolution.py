@@ -75,3 +75,27 @@ def test_half_resolution_check(wing):
     assert 0 < check["max_relative_change"] < 0.02  # DBET at Table II resolution: well resolved
     coarse = FlightConfig(steps_per_wingbeat=24)
     assert resolution_check(coarse, wing, coarse.fly(wing))["steps"] == 48  # 12 would be refused
+
+
+def test_a_modal_analysis_too_large_for_memory_is_refused_before_assembly():
+    from flapwing.modal.model import BYTES_PER_TRIANGLE, memory_estimate
+
+    mesh = modal.structured_rectangle(0.05, 0.02, 20, 50)  # 2 000 triangles: about 0.2 GB
+    assert memory_estimate(mesh) == BYTES_PER_TRIANGLE * 2000
+    with pytest.raises(ValueError, match=r"2000 triangles would need about 0.186 GiB, above the limit of 0.1 GiB"):
+        modal.plate_modes(mesh, modal.PlateMaterial(7.3e7, 235.5, 0.17e-3), 2, max_memory_gb=0.1)
+    with pytest.raises(ValueError, match="max_memory_gb must be a positive number"):
+        modal.plate_modes(mesh, modal.PlateMaterial(7.3e7, 235.5, 0.17e-3), 2, max_memory_gb=True)
+
+
+def test_cli_memory_limits(tmp_path, capsys):
+    from flapwing import meshes
+    from flapwing.rom.cli import main
+
+    code = main(["modes", str(meshes.path()), "--modulus", "7.3e7", "--density", "235.5", "--thickness", "1.7e-4",
+                 "--max-memory-gb", "0.001", "-o", str(tmp_path / "m.npz")])
+    err = capsys.readouterr().err
+    assert code == 2 and "172 triangles would need about" in err and not (tmp_path / "m.npz").exists()
+    code = main(["run", "--max-memory-gb", "0.001", "-o", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert code == 2 and "above the limit of 0.001 GiB" in err and not (tmp_path / "r").exists()
