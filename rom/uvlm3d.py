@@ -3,11 +3,12 @@
 **Experimental** (issue 9 is open). Validated: the steady lift slope of rectangular wings (AR 1-20,
 against an independent horseshoe lattice and Helmbold), the impulsively started high-aspect-ratio
 wing's mid-span section against the 2D solver (Wagner), Kelvin's theorem, the added mass against
-a finite-difference linearisation of the lattice step. Not yet right: in hover the normal force
-alternates from step to step after stroke reversal (peak F_z about 3 times the expected), so
-flapping results must not be used; induced drag (span efficiency 1.02-1.05, above the elliptic
-limit), Theodorsen, convergence studies, the coupled wings and the speed target (3 s per wingbeat
-for 20 x 10 panels against 0.5 s) are open. ``prepare`` logs a warning saying so.
+a finite-difference linearisation of the lattice step, a smooth hover force history on the
+paper's rigid wing with peak F_z near the published 4 mN. Open: the time-step convergence in
+hover (72 -> 144 steps moves mean lift by 10 %), induced drag (span efficiency 1.02-1.05, above
+the elliptic limit), Theodorsen, the coupled flexible wings against the strip models, the
+PteraSoftware comparison and the speed measurement on an idle machine. ``prepare`` logs a
+warning saying so.
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Sec. 13.12, on the actual planform and the
 deformed mid-surface of a :class:`modal.ModalModel`, in the wing frame (x chordwise from the
@@ -50,8 +51,15 @@ Mih 1991): for a straight segment r0 = b - a with r1 = p - a, r2 = p - b,
 i.e. the singular 1/h² of the perpendicular distance h = |r1 × r2| / |r0| replaced by
 1/sqrt(h⁴ + r_c⁴) (the swirl of a line vortex Γ h / (2π sqrt(h⁴ + r_c⁴)), within 0.1 % of the
 Lamb-Oseen profile's far field beyond 2 r_c). ``core_radius`` r_c (a fraction of the mean chord,
-default 0.05) applies to the free wake, whose roll-up and passage close to the wing (stroke
-reversal in hover) it regularises; the bound segments (and the wake's newest line, which lies on
+default 0.2) applies to the free wake, whose roll-up and passage close to the wing (stroke
+reversal in hover) it regularises. **Why 0.2**: the discrete wake is a sheet of ring segments
+spaced by the trailing edge's travel per step (about 0.24 mean chords at the tip of the paper's
+wing at 72 steps per wingbeat); a core much smaller than that spacing lets single segments pass
+within a core of the collocation points after stroke reversal, and the normal force then
+alternates from step to step (paper's rigid wing, 20 chordwise x 10 spanwise panels, 72 steps:
+step-to-step second difference 1.1 mN with r_c = 0.1, 0.08 mN with 0.2 and 0.3; with 144 steps
+and r_c = 0.05 the peak doubles to 6.8 mN), while 0.2 and 0.3 give peak F_z 3.77 and 3.88 mN
+and mean lift 1.76 and 1.81 mN (``tests/test_uvlm3d.py``); the bound segments (and the wake's newest line, which lies on
 the trailing-edge line) take a core of :data:`BOUND_CORE` = 0.001 mean chords, which only keeps
 points on a segment finite (as :mod:`rom.uvlm2d`, where a core on the plate made results drift
 with dt).
@@ -113,7 +121,7 @@ class UVLM3DParameters:
 
     chordwise_panels: int = 8
     spanwise_panels: int = 10
-    core_radius: float = 0.05
+    core_radius: float = 0.2
     wake_length: int | None = None
     freestream_speed: float = 0.0
     freestream_direction: tuple = (0.0, 1.0, 0.0)
@@ -763,8 +771,8 @@ def check_time_step(lattice: Lattice, kinematics, params: UVLM3DParameters, dt: 
 def prepare(model, params: UVLM3DParameters, setup) -> Prepared:
     """The lattice of the planform with the retained modes at its corners, the rotation and free
     stream at the output steps, the time-step check and M_a (rom.aero)."""
-    log.warning("uvlm3d is experimental (issue 9): its hover loads oscillate from step to step after stroke "
-                "reversal; do not use its flapping results")
+    log.warning("uvlm3d is experimental (issue 9): its hover results are not yet converged in the time step "
+                "and not validated against a 3D reference")
     nm = setup.structure.n_modes
     lattice = wing_lattice(model, params, nm)
     panels_per_step = check_time_step(lattice, setup.kinematics, params, setup.dt)
@@ -796,4 +804,4 @@ def from_config(config) -> UVLM3DParameters:
 
 MODEL = AeroModel("uvlm3d", UVLM3DParameters, 72, Lattice3DKernel, prepare, uvlm3d_step_load, no_stage_load,
                   from_config, "EXPERIMENTAL 3D unsteady ring-vortex lattice with a free wake (Katz & Plotkin 13.12; "
-                  "issue 9 open: hover loads oscillate)")
+                  "issue 9 open: not yet converged or validated in hover)")

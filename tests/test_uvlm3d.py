@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flapwing import modal
+from flapwing import meshes, modal
 from flapwing.rom import uvlm3d
 from flapwing.rom.config import FlightConfig
 from flapwing.rom.flight import FlightSettings, fly
@@ -24,7 +24,9 @@ def steady(aspect_ratio, nc, ns, alpha=np.radians(5.0), steps=None):
     """Impulsively started flat rectangle, U = c = rho = 1, prescribed wake, run to steady state:
     (C_L, C_Di, C_Y) in wind axes."""
     lat = rectangle(aspect_ratio, nc, ns)
-    p = UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns, free_wake=False, air_density=1.0)
+    # a small core: the prescribed wake's trailing legs leave along the wing's side edges, where the
+    # free wake's default core (0.2 chords) would smear the tip loading
+    p = UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns, free_wake=False, air_density=1.0, core_radius=0.05)
     steps = steps or 30 * nc  # 30 chords of wake
     h = simulate_wing(lat, 1.0 / nc, steps, freestream=(np.cos(alpha), 0.0, np.sin(alpha)), params=p)
     f = h.force[-1]
@@ -231,3 +233,20 @@ def test_config_builds_the_model_with_a_free_stream():
     p = c.aero_parameters()
     assert isinstance(p, UVLM3DParameters) and p.wake_length == 10
     assert p.freestream == pytest.approx([0.0, 0.0, 2.0], abs=1e-12)
+
+
+def test_hover_force_of_the_rigid_paper_wing_is_smooth_and_near_the_published_peak():
+    """The paper's rigid wing in hover (Table I, 20 chordwise x 10 spanwise panels, 72 steps, two
+    wingbeats from rest): no step-to-step alternation of F_z (its second difference stays below
+    5 % of the peak; with a 0.05-chord core it reached 28 %), and the peak normal force within
+    25 % of 4 mN (the paper's CFD about 4 mN; PteraSoftware 5.1 on the same wing 4.0 mN, issue 9)."""
+    import logging
+
+    rigid = modal.plate_modes(modal.read_mesh(meshes.path()), modal.PlateMaterial(7.3e11, 235.5, 0.17e-3), 2)
+    logging.getLogger("flapwing.rom.uvlm3d").setLevel(logging.ERROR)
+    r = fly(rigid, PAPER, UVLM3DParameters(chordwise_panels=20, spanwise_panels=10),
+            settings=FlightSettings(steps_per_wingbeat=72, wingbeats=2))
+    fz = r.force_wing[:, 2]
+    peak = np.abs(fz).max()
+    assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() < 0.05 * peak
+    assert peak == pytest.approx(4.0e-3, rel=0.25)
