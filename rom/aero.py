@@ -19,6 +19,12 @@ An aerodynamic model is one module that builds an :class:`AeroModel` and registe
   ``stage_load(kernel, state, q, dq, omega, out)``
       at every Runge-Kutta stage: add the generalised force Q_k (Eq. 12) at that stage to ``out``.
 
+Optionally, ``load_distribution(prepared, setup, result) -> LoadDistribution | None`` (called by
+:func:`rom.flight.fly` after the loop): the load distribution of the last wingbeat, point loads at
+the model's load points and the part of the planform each point stands for (the animation's load
+per element, :mod:`rom.animation`). DBET recomputes it from the last wingbeat's q, q̇; the strip
+UVLM records it in its step hook; models without one (vacuum, the 3D UVLM for now) leave it None.
+
 The integrator advances (I + M_a) q̈ = Eq. 9 + G + stage load (+ M_a q̈ terms the model folds
 into G): DBET loads every stage with M_a = 0; the strip UVLM advances its lattice once per step
 with an implicit added mass; vacuum loads nothing.
@@ -58,13 +64,38 @@ class Prepared:
 
 
 @dataclass(frozen=True, eq=False)
+class LoadDistribution:
+    """Point loads of the last wingbeat and the planform cells they stand for (SI units).
+
+    points (n_p, 2) load points (x, y) [m], wing frame, undeformed; loads (n_t, n_p, 3) the force at
+    each point [N], wing frame, at the flight's n_t output samples (their sum over points is the
+    resultant ``force_wing``); cells (n_p, 4) the part of the planform each point stands for, rows
+    (y_0, y_1, ξ_0, ξ_1): the strip y_0 <= y <= y_1 [m] and chord fractions ξ_0 <= ξ <= ξ_1 [-] of
+    the local chord there, ξ = (x - x_le(y)) / c(y) (a blade strip: ξ in [0, 1]; a panel of N
+    equal ones: [i / N, (i + 1) / N]).
+    """
+
+    points: np.ndarray
+    loads: np.ndarray
+    cells: np.ndarray
+
+    def __post_init__(self) -> None:
+        n_p = self.points.shape[0]
+        if self.points.shape != (n_p, 2) or self.loads.ndim != 3 or self.loads.shape[1:] != (n_p, 3) \
+                or self.cells.shape != (n_p, 4):
+            raise ValueError(f"load distribution shapes: points {self.points.shape}, loads {self.loads.shape}, "
+                             f"cells {self.cells.shape}; expected (n_p, 2), (n_t, n_p, 3), (n_p, 4)")
+
+
+@dataclass(frozen=True, eq=False)
 class AeroModel:
     """An aerodynamic model as the integrator sees it (see the module docstring).
 
     name : ``--model`` name; parameters : options dataclass (instances select the model in
     :func:`rom.flight.fly`); default_steps : steps per wingbeat when the user gives none (Table II);
     kernel_type : the namedtuple class of ``Prepared.kernel``; prepare, step_load, stage_load : as
-    above; from_config : builds ``parameters`` from a :class:`rom.config.FlightConfig`.
+    above; from_config : builds ``parameters`` from a :class:`rom.config.FlightConfig`;
+    load_distribution : optional, ``(prepared, setup, result) -> LoadDistribution`` (module docstring).
     """
 
     name: str
@@ -77,6 +108,7 @@ class AeroModel:
     from_config: Callable
     description: str = ""
     cache: bool | None = None
+    load_distribution: Callable | None = None
 
     @property
     def cacheable(self) -> bool:

@@ -39,7 +39,7 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from .aero import AIR_DENSITY, AeroModel, Prepared
+from .aero import AIR_DENSITY, AeroModel, LoadDistribution, Prepared
 from .loads import generalized_force, resultant
 
 THETA_MODES = {"slope": 0, "chord": 1}
@@ -248,6 +248,20 @@ def prepare(model, params: DBETParameters, setup) -> Prepared:
                     np.zeros((nm, nm)), {"n_blades": params.n_blades})
 
 
+def load_distribution(prepared: Prepared, setup, result) -> LoadDistribution:
+    """The blade forces of the last wingbeat (rom.aero): recomputed post hoc at the output steps from
+    the flight's q, q̇ and the loop's own Ω samples (:func:`dbet_forces` on the prepared kernel, so
+    exactly the forces whose resultant the step hook recorded), at the strips' quarter-chord points;
+    each strip's cell is its band y ± dy/2 over the whole local chord."""
+    g = prepared.kernel
+    omega = setup.kin_half.angular_velocity[::2 * setup.n_sub][:setup.n_steps]  # Ω(t_i), as the loop
+    c = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+    loads = _force_history(g, c(omega), c(result.q), c(result.dq))  # (n_t, n_b, 3) [N]
+    y, half = g.strips[:, Y], 0.5 * g.strips[:, WIDTH]
+    cells = np.column_stack([y - half, y + half, np.zeros_like(y), np.ones_like(y)])
+    return LoadDistribution(np.column_stack([g.strips[:, X_QC], y]), loads, cells)
+
+
 def from_config(config) -> DBETParameters:
     return DBETParameters(pressure_coefficient=config.cp, drag_coefficient=config.cd0,
                           n_blades=config.blades or DBETParameters.n_blades, air_density=config.air_density,
@@ -255,4 +269,5 @@ def from_config(config) -> DBETParameters:
 
 
 MODEL = AeroModel("dbet", DBETParameters, 100, DBETKernel, prepare, dbet_step_load, dbet_stage_load, from_config,
-                  "deformable blade element theory (quasi-steady strips, Sec. II B 2)")
+                  "deformable blade element theory (quasi-steady strips, Sec. II B 2)",
+                  load_distribution=load_distribution)

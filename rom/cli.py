@@ -144,7 +144,8 @@ def _cmd_sweep(args) -> dict:
                 raise ValueError(f"sweep spec {args.spec!r} must be a mapping with a 'base' mapping")
             spec["base"]["model"] = args.model
     summary = run_sweep(spec, args.output, workers=args.workers, scheduler=args.scheduler,
-                        progress=False if args.json else None, max_cases=args.max_cases or MAX_CASES)
+                        progress=False if args.json else None, max_cases=args.max_cases or MAX_CASES,
+                        animate_frames=args.frames if args.animate else None)
     return summary.to_dict()
 
 
@@ -180,6 +181,10 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--max-cases", type=positive_int, metavar="N",
                     help="refuse a sweep of more than N cases (default 1000000: about 1 kB per case in memory "
                          "and in sweep.json)")
+    ps.add_argument("--animate", action="store_true",
+                    help="write every case it runs in 3D: OUT/animations/<case id>/wing.pvd (+ .vtu, wing.gif)")
+    ps.add_argument("--frames", type=positive_int, default=50, metavar="N",
+                    help="frames of each animation over the last wingbeat (default 50)")
     ps.add_argument("--json", action="store_true", help="print one JSON object on stdout (no progress bar)")
     ps.set_defaults(func=_cmd_sweep)
 

@@ -12,7 +12,7 @@ wing and inertial frames and the power (Eq. 28). Time-step convergence: fourth o
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -67,7 +67,11 @@ class FlightResult:
     force_wing (n_t, 3) aerodynamic force on the wing, wing frame [N]; force_inertial (n_t, 3)
     the same in the inertial frame [N]; moment_inertial M_0, moment_aero, moment_total (n_t, 3)
     about O, wing frame [N m]; power M_total · Ω (n_t,) [W]; omega_wing (n_t, 3) [rad/s];
-    convergence (wingbeats_run,) relative change of q per wingbeat.
+    convergence (wingbeats_run,) relative change of q per wingbeat; load_points (n_p, 2) [m],
+    point_loads (n_t, n_p, 3) [N] (wing frame), load_cells (n_p, 4): the model's load distribution
+    over the last wingbeat (:class:`rom.aero.LoadDistribution`: DBET's blade forces at the strips'
+    quarter chord, the strip UVLM's panel forces at the vortex points; they sum to ``force_wing``),
+    None for a model without one (vacuum, the 3D UVLM).
     """
 
     time: np.ndarray
@@ -92,6 +96,9 @@ class FlightResult:
     info: dict = field(default_factory=dict)
     stations: np.ndarray | None = None
     peak: DeflectionPeak | None = None
+    load_points: np.ndarray | None = None
+    point_loads: np.ndarray | None = None
+    load_cells: np.ndarray | None = None
 
     def summary(self) -> dict:
         """The JSON summary of ``flapwing fly`` (SI units)."""
@@ -220,7 +227,11 @@ def fly(model, kinematics: Kinematics, aero=DBETParameters(), *, n_modes: int | 
     setup = flight_setup(model, kinematics, n_modes, damping, settings, default_steps=aero_model.default_steps)
     prepared = aero_model.prepare(model, params, setup)
     loop = run_loop(setup, prepared, cache=aero_model.cacheable)
-    return flight_result(model, setup, settings, loop, aero_model.name, prepared.info)
+    result = flight_result(model, setup, settings, loop, aero_model.name, prepared.info)
+    dist = aero_model.load_distribution(prepared, setup, result) if aero_model.load_distribution else None
+    if dist is None:
+        return result
+    return replace(result, load_points=dist.points, point_loads=dist.loads, load_cells=dist.cells)
 
 
 def station_points(model, chord_fraction: float = STATION_CHORD_FRACTION) -> np.ndarray:

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .aero import AeroModel, Prepared, no_stage_load
+from .aero import AeroModel, LoadDistribution, Prepared, no_stage_load
 from .blade_element import blade_strips
 from .kinematics import Kinematics
 from .loads import generalized_force, resultant
@@ -90,9 +90,11 @@ StripKernel = namedtuple("StripKernel", ["y", "width", "x_nodes", "phi_nodes", "
 #: The lattice's state: wake (n_b, n_wake, 3) (x, z, Γ) per blade, n_wake (n_b,) in use; gam,
 #: gprev, gprev2 (n_b, N_p) bound strengths now, one and two steps ago; force, points (n_b, N_p, 2)
 #: panel forces per unit span [N/m] and their points; dq1, dq2 (n_modes,) q̇ one and two steps ago;
-#: scratch (n_b, 2, N_p, 3) each blade's panel forces and points in 3D, for Eq. 12 and the moment.
+#: scratch (n_b, 2, N_p, 3) each blade's panel forces and points in 3D, for Eq. 12 and the moment;
+#: history (n_steps, n_b, N_p, 2) the panel forces (x, z) [N] (per unit span times the strip width)
+#: of output step ``step % n_steps``: after the run, the last wingbeat's (the load distribution).
 StripState = namedtuple("StripState", ["wake", "n_wake", "gam", "gprev", "gprev2", "force", "points", "dq1", "dq2",
-                                       "scratch"])
+                                       "scratch", "history"])
 
 
 @njit(cache=True, parallel=True)
@@ -196,6 +198,12 @@ def strip_step_load(g, st, q, dq, om, step, G, loads):
     nm = q.size
     Q = np.zeros(nm)
     strip_step(g, st, q, dq, om, step, Q, loads)
+    force, width, history = st.force, g.width, st.history
+    row = step % history.shape[0]
+    for b in range(force.shape[0]):  # the same products strip_step summed
+        for i in range(force.shape[1]):
+            history[row, b, i, 0] = force[b, i, 0] * width[b]
+            history[row, b, i, 1] = force[b, i, 1] * width[b]
     lag = np.empty(nm)
     for m in range(nm):
         lag[m] = backward_difference(dq[m], st.dq1[m], st.dq2[m], step, g.dt)
@@ -238,10 +246,28 @@ def prepare(model, params: UVLMParameters, setup) -> Prepared:
                          float(params.air_density), float(params.shed_fraction), float(setup.dt), ma)
     state = StripState(np.zeros((nb, params.n_wake, 3)), np.zeros(nb, np.int64), np.zeros((nb, npan)),
                        np.zeros((nb, npan)), np.zeros((nb, npan)), np.zeros((nb, npan, 2)), np.zeros((nb, npan, 2)),
-                       np.zeros(nm), np.zeros(nm), np.zeros((nb, 2, npan, 3)))
+                       np.zeros(nm), np.zeros(nm), np.zeros((nb, 2, npan, 3)),
+                       np.zeros((setup.n_steps, nb, npan, 2)))
     return Prepared(kernel, state, ma, {"n_blades": params.n_blades, "n_panels": params.n_panels,
                                         "n_wake": params.n_wake, "cutoff": params.cutoff,
                                         "added_mass_diagonal": np.diag(ma).tolist()})
+
+
+def load_distribution(prepared: Prepared, setup, result) -> LoadDistribution:
+    """The panel forces of the last wingbeat (rom.aero), recorded by the step hook: at each panel's
+    vortex point (undeformed x, the blade's y); each panel's cell is its blade's band y ± dy/2 and
+    its equal share of the local chord."""
+    g, history = prepared.kernel, prepared.state.history  # (n_steps, n_b, N_p, 2)
+    nb, npan = history.shape[1:3]
+    x = g.x_nodes[:, :-1] + 0.25 * np.diff(g.x_nodes, axis=1)  # (n_b, N_p) vortex points [m]
+    points = np.column_stack([x.ravel(), np.repeat(g.y, npan)])
+    loads = np.zeros((history.shape[0], nb * npan, 3))
+    loads[..., 0] = history[..., 0].reshape(-1, nb * npan)
+    loads[..., 2] = history[..., 1].reshape(-1, nb * npan)
+    half = np.repeat(0.5 * g.width, npan)
+    frac = np.tile(np.arange(npan), nb) / npan
+    cells = np.column_stack([points[:, 1] - half, points[:, 1] + half, frac, frac + 1.0 / npan])
+    return LoadDistribution(points, loads, cells)
 
 
 def from_config(config) -> UVLMParameters:
@@ -250,4 +276,5 @@ def from_config(config) -> UVLMParameters:
 
 
 MODEL = AeroModel("uvlm", UVLMParameters, 200, StripKernel, prepare, strip_step_load, no_stage_load, from_config,
-                  "quasi-3D unsteady vortex lattice (a 2D lattice with a free wake per blade, Sec. II B 3)")
+                  "quasi-3D unsteady vortex lattice (a 2D lattice with a free wake per blade, Sec. II B 3)",
+                  load_distribution=load_distribution)

@@ -17,11 +17,12 @@ import pin_flights  # noqa: E402
 
 REF = np.load(Path(__file__).parent / "data" / "flight_pins.npz")
 MODELS: dict = {}
+RESULTS: dict = {}
 
 
 @pytest.mark.parametrize("name", list(pin_flights.cases()))
 def test_flight_equals_its_pin(name):
-    r = pin_flights.flight(name, MODELS)
+    r = RESULTS[name] = pin_flights.flight(name, MODELS)
     assert r.wingbeats_run == int(REF[f"{name}/wingbeats_run"])
     for field in pin_flights.FIELDS:
         ref = REF[f"{name}/{field}"]
@@ -29,3 +30,14 @@ def test_flight_equals_its_pin(name):
         assert got.shape == ref.shape, field
         scale = np.abs(ref).max()
         assert np.abs(got - ref).max() <= 1e-8 * scale, f"{field}: {np.abs(got - ref).max() / scale:.2e} relative"
+
+
+@pytest.mark.parametrize("name", [n for n, c in pin_flights.cases().items() if c[1] in ("dbet", "uvlm")])
+def test_load_distribution_sums_to_the_pinned_force(name):
+    """The point loads (DBET: recomputed after the run; strip UVLM: recorded in the compiled loop at
+    step % n_steps) summed over the points equal the pinned force history: recording them changed
+    nothing, and they are the last wingbeat's, in output-step order."""
+    r = RESULTS.get(name) or pin_flights.flight(name, MODELS)
+    ref = REF[f"{name}/force_wing"]
+    assert r.point_loads.shape[0] == ref.shape[0] and r.load_points.shape == (r.point_loads.shape[1], 2)
+    assert np.abs(r.point_loads.sum(axis=1) - ref).max() <= 1e-8 * np.abs(ref).max()

@@ -159,9 +159,13 @@ def test_a_diverging_case_is_recorded_and_the_rest_finish(tmp_path):
 def test_dask_local_cluster_equals_local(tmp_path):
     spec = {"grid": {"f1_hz": [40.0, 55.0], "mass_mg": [40.0, 60.0]}}
     local = run_sweep(spec, tmp_path / "local", workers=1, progress=False)
-    dask = run_sweep(spec, tmp_path / "dask", scheduler="local", progress=False)
+    dask = run_sweep(spec, tmp_path / "dask", scheduler="local", progress=False, animate_frames=2)
     a, b = table(local.results), table(dask.results)
     assert list(a["case_id"]) == list(b["case_id"]) and list(a["status"]) == list(b["status"])
+    # a LocalCluster shares the folder: its workers' animations are there
+    assert sorted(p.name for p in (tmp_path / "dask" / "animations").iterdir()) == sorted(b["case_id"])
+    assert all(len(list(p.glob("wing_*.vtu"))) == 2 for p in (tmp_path / "dask" / "animations").iterdir())
+    assert not (tmp_path / "local" / "animations").exists()
     for key in ("tip_te_peak_deflection_m", "mean_lift_n", "mean_power_w"):
         assert list(b[key]) == list(a[key])  # identical: the workers get the sampled mode shapes
 
@@ -212,3 +216,48 @@ def test_case_ids_are_stable():
     (a,), (b,) = expand({"cases": [{"f1_hz": 40.0}]}), expand({"cases": [{"f1_hz": 40.0, "mass_mg": None}]})
     assert case_id(a) == case_id(b) == case_id(dict(reversed(list(a.items())))) == "8554dee60ed2c2da"
     assert case_id({**a, "f1_hz": 40.1}) != case_id(a)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_sweep_animates_every_case_it_runs(base, tmp_path, capsys, workers):
+    """`flapwing sweep --animate --frames 3`: OUT/animations/<case id>/ holds each case's wing.pvd, its
+    3 .vtu and wing.gif, and the wing in them is that case's flight; a resumed sweep animates nothing
+    it skips."""
+    import meshio
+
+    from flapwing.rom import animation
+    from flapwing.rom.sweep import scaled_model
+
+    spec = tmp_path / "s.json"
+    spec.write_text(json.dumps({"grid": {"f1_hz": [45.0, 60.0]}}))
+    out = tmp_path / "o"
+    argv = ["sweep", str(spec), "-o", str(out), "--workers", str(workers), "--json", "--animate", "--frames", "3"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["completed"] == 2
+    cases = expand(json.loads(spec.read_text()))
+    assert sorted(p.name for p in (out / "animations").iterdir()) == sorted(case_id(c) for c in cases)  # no tmp
+    for case in cases:
+        folder = out / "animations" / case_id(case)
+        vtu = [f"wing_{k:04d}.vtu" for k in range(3)]
+        assert sorted(p.name for p in folder.iterdir()) == ["wing.gif", "wing.pvd", *vtu]
+        kin, aero, settings = flight_inputs(case)
+        model = scaled_model(base, case)
+        r = fly(model, kin, aero, n_modes=2, damping=0.05, settings=settings)
+        expected = animation.wing_frames(model, r, kin, frames=3)
+        m = meshio.read(folder / "wing_0002.vtu")
+        assert np.allclose(m.points, expected.points[2], rtol=0, atol=1e-12 * np.abs(expected.points).max())
+        assert np.allclose(m.cell_data["pressure"][0], expected.pressure[2], rtol=1e-9, atol=0)
+    stamp = {p: p.stat().st_mtime_ns for p in (out / "animations").rglob("*")}
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["skipped"] == 2
+    assert {p: p.stat().st_mtime_ns for p in (out / "animations").rglob("*")} == stamp
+
+
+def test_bad_animate_frames_are_refused_before_anything_runs(tmp_path, capsys):
+    with pytest.raises(ValueError, match="animate_frames must be a positive integer"):
+        run_sweep(SMALL, tmp_path / "s", workers=1, progress=False, animate_frames=0)
+    assert not (tmp_path / "s").exists()
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", "paper", "-o", str(tmp_path / "p"), "--animate", "--frames", "0"])
+    assert exit_.value.code == 2
+    assert "--frames" in capsys.readouterr().err and not (tmp_path / "p").exists()

@@ -81,13 +81,18 @@ class SweepSummary:
 
 
 def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = None, scheduler: str | None = None,
-              progress: bool | None = None, max_cases: int = MAX_CASES) -> SweepSummary:
+              progress: bool | None = None, max_cases: int = MAX_CASES,
+              animate_frames: int | None = None) -> SweepSummary:
     """Run (or resume) a sweep into ``folder``; see :mod:`flapwing.rom.sweep`.
 
     workers : local processes (default: the machine's cores; 1 runs in this process).
     scheduler : a Dask scheduler address, or ``"local"`` for a LocalCluster; overrides workers.
     progress : a tqdm bar (default: only on a terminal).
     max_cases : refuse a spec of more cases than this (:data:`~.cases.MAX_CASES`, see :func:`expand`).
+    animate_frames : also write the last wingbeat in 3D with this many frames for every case that
+        runs (not for cases found done): ``folder/animations/<case id>/wing.pvd`` (+ ``.vtu``,
+        ``wing.gif``), written by the worker that flew it before its record (with a Dask cluster,
+        on the workers' file system: see :func:`~.executors._run_dask`).
 
     Raises ValueError for a bad spec or a folder of another sweep, :class:`~.store.SweepBusy`
     (an OSError) when another process is running a sweep in ``folder``, and
@@ -96,8 +101,12 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
     as ``pending`` rows; running it again resumes.
     """
     t0 = time.perf_counter()
+    if animate_frames is not None and (isinstance(animate_frames, bool) or not isinstance(animate_frames, int)
+                                       or animate_frames < 1):
+        raise ValueError(f"animate_frames must be a positive integer, got {animate_frames!r}")
     cases = expand(spec, max_cases=max_cases)
     folder = Path(folder)
+    animate = None if animate_frames is None else (str((folder / "animations").absolute()), animate_frames)
     ids = [case_id(c) for c in cases]
     done: dict[str, dict] = {}
     prepared = False
@@ -118,14 +127,16 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
                 first = {}
                 for c in todo:
                     first.setdefault(_structural_key(c), c)
+                if animate is not None:
+                    Path(animate[0]).mkdir(exist_ok=True)
                 for key, c in first.items():
-                    done.update({r["id"]: r for r in run_chunk(models[key], [c], str(folder))})
+                    done.update({r["id"]: r for r in run_chunk(models[key], [c], str(folder), animate=animate)})
                 todo = [c for c in todo if case_id(c) not in done]
             if todo:
                 if scheduler is not None:
-                    new = _run_dask(models, todo, folder, scheduler, progress)
+                    new = _run_dask(models, todo, folder, scheduler, progress, animate)
                 else:
-                    new = _run_local(models, todo, folder, workers, progress)
+                    new = _run_local(models, todo, folder, workers, progress, animate)
                 done.update({r["id"]: r for r in new})
             table = write_table(folder, [done[i] for i in ids])
         except KeyboardInterrupt as exc:

@@ -19,15 +19,26 @@ from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scal
 from .store import FORMAT, write_record
 
 
-def run_case(base, case: dict) -> dict:
-    """Fly one case on its wing's (unscaled) modal model; returns its record."""
+def run_case(base, case: dict, animate: tuple[str, int] | None = None) -> dict:
+    """Fly one case on its wing's (unscaled) modal model; returns its record.
+
+    ``animate`` = (folder, frames): also write the case's last wingbeat in 3D
+    (:func:`rom.animation.write_animation`: ``wing.pvd``, ``wing_NNNN.vtu``, ``wing.gif``) into
+    ``folder/<case id>/``, by this process and before the record is returned (a case whose record
+    is on disk has its animation; a failed case has none). The folder appears whole (written next
+    to it, then renamed) and replaces an older one. ``seconds`` is the flight's time, without it.
+    """
     from ..flight import DivergenceError
 
     t0 = time.perf_counter()
     record = {"format": FORMAT, "id": case_id(case), "inputs": case}
+    result = None
     try:
         model = scaled_model(base, case)
-        s = flight_config(case).fly(model).summary()
+        config = flight_config(case)
+        inputs = config.inputs()
+        result = config.fly(model, inputs)
+        s = result.summary()
         outputs = {**{k: s[k] for k in FLIGHT_OUTPUTS},
                    "f1_hz_model": float(model.frequencies_hz[0]), "mass_kg_model": float(model.mass)}
         bad = [k for k, v in outputs.items() if not math.isfinite(v)]
@@ -37,7 +48,26 @@ def run_case(base, case: dict) -> dict:
     except (DivergenceError, ValueError, FloatingPointError) as exc:
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     record["seconds"] = time.perf_counter() - t0
+    if animate is not None and record["status"] == "ok":
+        write_case_animation(model, result, inputs[0], Path(animate[0]), record["id"], int(animate[1]))
     return record
+
+
+def write_case_animation(model, result, kinematics, folder: Path, name: str, frames: int) -> Path:
+    """``folder/name/`` with the animation of a flight, whole or not at all (a temporary folder of
+    this process renamed into place; an older ``folder/name`` is replaced)."""
+    import shutil
+
+    from ..animation import write_animation
+
+    final = folder / name
+    tmp = folder / f"{name}.{os.getpid()}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    write_animation(model, result, kinematics, tmp, frames=frames)
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return final
 
 
 _WORKER_MODELS: dict = {}
@@ -95,11 +125,12 @@ def _worker_init(parent: int, parent_start: str | None, period: float = 0.25) ->
 
 
 def run_chunk(base, cases: list[dict], folder: str | None, threads: int | None = None,
-              parent: int | None = None) -> list[dict]:
+              parent: int | None = None, animate: tuple[str, int] | None = None) -> list[dict]:
     """Run cases that share one wing (worker side); writes each record as it finishes when
     ``folder`` is given, and returns them all. ``threads`` caps numba's threads in this process
     (one per worker process: the UVLM's parallel blades would otherwise oversubscribe the cores).
     A worker whose ``parent`` process has died (a killed sweep) stops before its next case.
+    ``animate`` = (folder, frames): each case's animation, written here (:func:`run_case`).
 
     A module-level function: the process pool and Dask pickle it by reference."""
     if threads is not None:
@@ -111,7 +142,7 @@ def run_chunk(base, cases: list[dict], folder: str | None, threads: int | None =
     for case in cases:
         if not _alive(parent):
             break
-        record = run_case(base, case)
+        record = run_case(base, case, animate)
         if folder is not None:
             write_record(Path(folder), record)
         out.append(record)
@@ -135,12 +166,12 @@ def _bar(total: int, progress: bool | None):
     return tqdm(total=total, unit="case", disable=None if progress is None else not progress, smoothing=0.1)
 
 
-def _run_local(models, todo, folder: Path, workers: int, progress) -> list[dict]:
+def _run_local(models, todo, folder: Path, workers: int, progress, animate=None) -> list[dict]:
     out = []
     with _bar(len(todo), progress) as bar:
         if workers == 1:
             for key, chunk in _chunks(todo, max(1, len(todo) // 50)):
-                records = run_chunk(models[key], chunk, str(folder))
+                records = run_chunk(models[key], chunk, str(folder), animate=animate)
                 out += records
                 bar.update(len(records))
             return out
@@ -159,7 +190,8 @@ def _run_local(models, todo, folder: Path, workers: int, progress) -> list[dict]
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
                                    initargs=(me, _start_time(me)))
         try:
-            futures = [pool.submit(run_chunk, models[key], chunk, str(folder), threads, me) for key, chunk in chunks]
+            futures = [pool.submit(run_chunk, models[key], chunk, str(folder), threads, me, animate)
+                       for key, chunk in chunks]
             for f in as_completed(futures):
                 records = f.result()
                 out += records
@@ -186,7 +218,11 @@ def _stop_pool(pool, grace: float = 2.0) -> None:
             p.join(1.0)
 
 
-def _run_dask(models, todo, folder: Path, scheduler: str, progress) -> list[dict]:
+def _run_dask(models, todo, folder: Path, scheduler: str, progress, animate=None) -> list[dict]:
+    """The chunks on a Dask cluster; the records come back and are written here. Animations
+    (``animate``) are written by the workers at the sweep folder's path: on the workers' file system,
+    so they reach this machine only where that folder is shared (a LocalCluster, or a network file
+    system mounted at the same path on every worker)."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
@@ -195,7 +231,7 @@ def _run_dask(models, todo, folder: Path, scheduler: str, progress) -> list[dict
     out = []
     try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-        futures = [client.submit(run_chunk, models[key], chunk, None, 1, pure=False)
+        futures = [client.submit(run_chunk, models[key], chunk, None, 1, None, animate, pure=False)
                    for key, chunk in _chunks(todo, n_workers * 8)]
         try:
             with _bar(len(todo), progress) as bar:
