@@ -22,7 +22,9 @@ with ``p`` and ``q`` set by the first and second moments of area,
 ``r1 = p / (p + q)`` and ``r2² = p (p + 1) / ((p + q)(p + q + 1))``, and
 Ellington's empirical relation between them, ``r2 = 0.929 r1^0.732``.
 
-The construction steps (function :func:`insect_outline`):
+The construction steps (function :func:`insect_outline`, built by
+:func:`flapwing.modal.planforms.ellington_construction`, which the parametric
+``ellington`` planform family of sweeps and ``flapwing mesh ellington`` shares):
 
 1. The beta model is cut at ``r = root_offset`` so the root has a finite
    chord (a short straight root edge at y = 0), and the remaining part is
@@ -51,20 +53,17 @@ import logging
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
-from scipy.optimize import brentq
-
 from flapwing.modal.meshing import mesh_planform, mesh_rectangle
 from flapwing.modal.outline import Outline
 from flapwing.modal.outline_io import write_outline
-from flapwing.modal.polygon import signed_area
+from flapwing.modal.planforms import ELLINGTON_R1_R2, beta_exponents, ellington_construction, polygon_r2
+
+__all__ = ["ELLINGTON_R1_R2", "INSECTS", "InsectWing", "RECTANGLE", "beta_exponents", "generate", "insect_outline",
+           "polygon_r2"]  # the beta-model helpers live in flapwing.modal.planforms, re-exported here
 
 logger = logging.getLogger(__name__)
 
 HERE = Path(__file__).resolve().parent
-
-#: Ellington (1984) II: r2 = A * r1**B for insect wings (area moments).
-ELLINGTON_R1_R2 = (0.929, 0.732)
 
 #: The default rectangular wing: span [m], chord [m], element size [m].
 RECTANGLE = {"name": "rectangle_50x20mm", "span": 0.05, "chord": 0.02, "size": 0.004}
@@ -168,89 +167,6 @@ INSECTS = (
 )
 
 
-def beta_exponents(r2: float) -> tuple[float, float, float]:
-    """Beta-distribution exponents of Ellington's chord model.
-
-    Parameters
-    ----------
-    r2 : float
-        Nondimensional radius of the second moment of area of the model.
-
-    Returns
-    -------
-    r1, p, q : float
-        First-moment radius from ``r2 = 0.929 r1^0.732`` and the exponents of
-        ``c(r) ∝ r^(p-1) (1-r)^(q-1)``.
-    """
-    a, b = ELLINGTON_R1_R2
-    r1 = (r2 / a) ** (1.0 / b)
-    nu = r1 * (1.0 - r1) / (r2**2 - r1**2) - 1.0
-    return r1, r1 * nu, (1.0 - r1) * nu
-
-
-def polygon_r2(points: np.ndarray) -> float:
-    """Nondimensional second-moment radius sqrt(∫y² dA / (S R²)) of a polygon.
-
-    Parameters
-    ----------
-    points : np.ndarray
-        (n, 2) counter-clockwise vertices [m], root at y = 0, R = max y.
-    """
-    x, y = points.T
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    iyy = np.sum((x * y1 - x1 * y) * (y**2 + y * y1 + y1**2)) / 12.0
-    return float(np.sqrt(iyy / (signed_area(points) * y.max() ** 2)))
-
-
-def _arc_length_stations(curve: np.ndarray, eta: np.ndarray, n: int) -> np.ndarray:
-    """n values of the parameter ``eta`` (m,) spaced uniformly in arc length along ``curve`` (m, 2)."""
-    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(curve, axis=0).T))]
-    return np.interp(np.linspace(0.0, s[-1], n), s, eta)
-
-
-def _outline_points(wing: InsectWing, model_r2: float) -> np.ndarray:
-    """Counter-clockwise outline vertices (n, 2) [m] for a given model r2.
-
-    Vertex order: root (0, 0), trailing edge from the root chord (c0, 0) to
-    the tip, leading edge from the tip back to (0, sweep_start * R).
-    """
-    _, p, q = beta_exponents(model_r2)
-
-    def chord(eta: np.ndarray) -> np.ndarray:  # beta model, arbitrary scale
-        r = wing.root_offset + (1.0 - wing.root_offset) * eta
-        return r ** (p - 1.0) * (1.0 - r) ** (q - 1.0)
-
-    def x_le(eta: np.ndarray) -> np.ndarray:
-        bend = np.clip((eta - wing.sweep_start) / (1.0 - wing.sweep_start), 0.0, None)
-        return wing.sweep * wing.mean_chord * bend**2
-
-    # Dense stations clustered towards the tip, where c ~ sqrt(1 - eta).
-    s = np.linspace(0.0, 1.0, 4001)
-    eta_te = 1.0 - (1.0 - s) ** 2  # root -> tip
-    eta_le = 1.0 - (1.0 - wing.sweep_start) * s**2  # tip -> sweep start
-    k0 = wing.mean_chord / np.trapezoid(chord(eta_te), eta_te)
-    trailing = np.column_stack([x_le(eta_te) + k0 * chord(eta_te), wing.length * eta_te])
-    leading = np.column_stack([x_le(eta_le), wing.length * eta_le])
-    len_te, len_le = (np.sum(np.hypot(*np.diff(c, axis=0).T)) for c in (trailing, leading))
-    # n_vertices = root + n_te (root chord .. tip) + n_le (after the tip .. sweep start)
-    n_te = int(round((wing.n_vertices - 1) * len_te / (len_te + len_le)))
-    n_le = wing.n_vertices - 1 - n_te
-    te = _arc_length_stations(trailing, eta_te, n_te)
-    le = _arc_length_stations(leading, eta_le, n_le + 1)[1:]
-    te[[0, -1]], le[-1] = (0.0, 1.0), wing.sweep_start  # exact end stations
-
-    def points(k: float) -> np.ndarray:
-        return np.vstack([
-            [0.0, 0.0],
-            np.column_stack([x_le(te) + k * chord(te), wing.length * te]),
-            np.column_stack([x_le(le), wing.length * le]),
-        ])
-
-    # The area is affine in the chord scale k: solve for S exactly.
-    a0, a1 = signed_area(points(0.0)), signed_area(points(1.0))
-    return points((wing.area - a0) / (a1 - a0))
-
-
 def insect_outline(wing: InsectWing) -> tuple[Outline, dict]:
     """Build the model outline of ``wing`` (see the module docstring).
 
@@ -262,28 +178,16 @@ def insect_outline(wing: InsectWing) -> tuple[Outline, dict]:
     info : dict
         Construction parameters and achieved values (for the JSON metadata).
     """
-    model_r2 = brentq(
-        lambda r2: polygon_r2(_outline_points(wing, r2)) - wing.r2,
-        wing.r2 - 0.08, wing.r2 + 0.08, xtol=1e-12,
+    outline, built = ellington_construction(
+        wing.length, wing.mean_chord, wing.area, wing.r2, wing.root_offset, wing.sweep, wing.sweep_start,
+        wing.n_vertices,
     )
-    points = _outline_points(wing, model_r2)
-    # Leading edge: from the tip (largest y) along the swept part and x = 0 to the root.
-    flags = np.zeros(len(points), dtype=bool)
-    flags[int(np.argmax(points[:, 1])):] = True
-    flags[0] = True
-    outline = Outline(points, flags)
-    r1, p, q = beta_exponents(model_r2)
     info = {
         **asdict(wing),
         "mean_chord": wing.mean_chord,
-        "area": outline.area,
+        "area": built["area"],
         "element_size": wing.element_size,
-        "model_r2": model_r2,
-        "model_r1": r1,
-        "beta_p": p,
-        "beta_q": q,
-        "achieved_r2": polygon_r2(outline.points),
-        "root_chord": float(points[1, 0]),
+        **{k: built[k] for k in ("model_r2", "model_r1", "beta_p", "beta_q", "achieved_r2", "root_chord")},
     }
     return outline, info
 

@@ -151,7 +151,9 @@ def output_folder(path: str, overwrite: bool):
 
 def _default_size(outline) -> float:
     """Mean chord / 5 [m]: converged frequencies to < 0.05 % with Argyris (VALIDATION.md)."""
-    return 0.2 * outline.area / float(np.ptp(outline.points[:, 1]))
+    from .planforms import default_element_size
+
+    return default_element_size(outline)
 
 
 def _cmd_mesh(args) -> dict:
@@ -160,15 +162,25 @@ def _cmd_mesh(args) -> dict:
     from .outline_io import read_outline
 
     out = check_new_file(args.output, args.overwrite, "-o")
-    if args.kind == "rectangle":
+    size = args.size
+    if args.kind == "rectangle" and args.aspect_ratio is None and args.r2 is None and args.taper is None:
         if args.span is None or args.chord is None:
             raise ValueError("mesh rectangle needs --span and --chord [m]")
         outline, source = rectangle_outline(args.span, args.chord), "the rectangle"
+    elif args.kind in _NEEDS:
+        if args.points is not None:
+            raise ValueError(f"mesh {args.kind} takes no POINTS file, only {_NEEDS[args.kind]}")
+        planform = _planform(args)
+        outline, source = planform.outline(), f"the {args.kind} planform"
+        size = size if size is not None else 0.2 * planform.mean_chord  # as a sweep meshes it
     else:
+        given = [f"--{n.replace('_', '-')}" for n in ("aspect_ratio", "r2", "taper") if getattr(args, n) is not None]
+        if given:
+            raise ValueError(f"mesh outline takes no {', '.join(given)} (the outline file gives the shape)")
         if args.points is None:
             raise ValueError("mesh outline needs a POINTS file (CSV or JSON of (x, y) in metres)")
         outline, source = read_outline(args.points), repr(args.points)
-    size = args.size if args.size is not None else _default_size(outline)
+    size = size if size is not None else _default_size(outline)
     mesh_file_format(out)  # an unknown extension is refused before meshing (and before making folders)
     out.resolve().parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -177,7 +189,26 @@ def _cmd_mesh(args) -> dict:
         raise MeshingError(f"{source}: {exc}") from None
     n_tri = sum(len(b.data) for b in mesh.cells if b.type == "triangle")
     return {"file": str(args.output), "n_nodes": int(len(mesh.points)), "n_triangles": int(n_tri),
-            "element_size_m": size}
+            "element_size_m": size, "area_m2": outline.area}
+
+
+_NEEDS = {"rectangle": "--span and --chord or --aspect-ratio", "tapered": "--span, --chord (the root chord) or "
+          "--aspect-ratio, and --taper", "ellington": "--span, --aspect-ratio and --r2"}
+
+
+def _planform(args):
+    """The parametric planform of ``flapwing mesh rectangle|tapered|ellington`` (one-line errors)."""
+    from .planforms import ParametricPlanform
+
+    if args.span is None:
+        raise ValueError(f"mesh {args.kind} needs {_NEEDS[args.kind]}")
+    try:
+        return ParametricPlanform(args.kind, args.span, chord=args.chord, aspect_ratio=args.aspect_ratio,
+                                  r2=args.r2, taper=args.taper)
+    except (TypeError, ValueError) as exc:
+        name, _, rest = str(exc).partition(" must ")
+        text = f"--{name.replace('_', '-')} must {rest}" if rest and " " not in name else str(exc)
+        raise ValueError(f"mesh {args.kind}: {text}") from None
 
 
 def _read_field(path: str | None, where: str, name: str):
@@ -302,10 +333,18 @@ def add_material_options(p: argparse.ArgumentParser, defaults: dict | None, memo
 def add_commands(sub) -> None:
     """Register ``mesh`` and ``modes`` on an argparse sub-parser set (see :mod:`rom.cli`)."""
     pm = sub.add_parser("mesh", help="mesh a wing planform with gmsh (leading edge named 'leading_edge')")
-    pm.add_argument("kind", choices=("rectangle", "outline"))
+    pm.add_argument("kind", choices=("rectangle", "tapered", "ellington", "outline"),
+                    help="a planform family (rectangle: --span --chord; tapered: --span --chord --taper; "
+                         "ellington: --span --aspect-ratio --r2), or an outline file")
     pm.add_argument("points", nargs="?", help="outline file (CSV x,y[,leading_edge] or JSON) [m]")
-    pm.add_argument("--span", type=positive, help="rectangle span L [m]")
-    pm.add_argument("--chord", type=positive, help="rectangle chord c [m]")
+    pm.add_argument("--span", type=positive, help="span R [m] (root y = 0 to tip)")
+    pm.add_argument("--chord", type=positive, help="chord c [m] (rectangle; a tapered wing's root chord)")
+    pm.add_argument("--aspect-ratio", type=positive,
+                    help="one wing's span / mean chord = R^2/S (half Ellington's 4R^2/S of a pair); "
+                         "for rectangle and tapered, instead of --chord")
+    pm.add_argument("--r2", type=positive, help="ellington: nondimensional second-moment radius of area, "
+                                               "in [0.46, 0.66]")
+    pm.add_argument("--taper", type=positive, help="tapered: tip chord / root chord, in (0, 1]")
     pm.add_argument("--size", type=positive, help="target element size [m] (default mean chord / 5)")
     pm.add_argument("-o", "--output", required=True, help="mesh file to write (.msh, .vtu, ...)")
     add_overwrite_option(pm, "mesh file")

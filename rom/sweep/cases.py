@@ -3,16 +3,20 @@ and what a case's parameters mean to the solvers (its wing's modal model, its fl
 
 from __future__ import annotations
 
+import collections
+import copy
 import hashlib
 import itertools
 import json
 import logging
 import math
 import os
+import weakref
 from pathlib import Path
 
 from flapwing import meshes
 from flapwing.modal.material import PAPER_WING
+from flapwing.modal.planforms import FAMILIES, ParametricPlanform
 
 from ..config import OPTIONS, FlightConfig, problems
 
@@ -44,10 +48,36 @@ WING: dict[str, tuple] = {
     "f1_hz": (None, lambda v: v is None or _positive(v), "a positive first natural frequency [Hz] (or null)"),
     "mass_mg": (None, lambda v: v is None or _positive(v), "a positive wing mass [mg] (or null)"),
 }
+
+def _optional(check):
+    return lambda v: v is None or check(v)
+
+
+#: The planform of a case by a parametric family (:mod:`modal.planforms`), meshed and solved on
+#: demand: name -> (default, check, what is expected). ``planform = "mesh"`` (the default) uses
+#: ``mesh``, and the others must then stay null; a family takes ``span`` and its own parameters
+#: (``rectangle``: chord or aspect_ratio; ``tapered``: chord (the root chord) or aspect_ratio, and
+#: taper; ``ellington``: aspect_ratio and r2). ``aspect_ratio`` is one wing's span / mean chord
+#: (half Ellington's 4R^2/S of a wing pair). ``element_size`` null: mean chord / 5, as
+#: ``flapwing mesh``.
+PLANFORM: dict[str, tuple] = {
+    "planform": ("mesh", lambda v: isinstance(v, str) and (v == "mesh" or v in FAMILIES),
+                 f"'mesh' (use the mesh parameter) or a planform family: {', '.join(FAMILIES)}"),
+    "span": (None, _optional(_positive), "a positive span [m] (or null)"),
+    "chord": (None, _optional(_positive), "a positive chord [m] (the root chord of a tapered wing) (or null)"),
+    "aspect_ratio": (None, _optional(_positive), "a positive aspect ratio, one wing's span / mean chord (or null)"),
+    "r2": (None, _optional(_finite), "a number (or null)"),
+    "taper": (None, _optional(_finite), "a number (or null)"),
+    "element_size": (None, _optional(_positive), "a positive element size [m] (or null: mean chord / 5)"),
+}
+PLANFORM_FIELDS = ("span", "chord", "aspect_ratio", "r2", "taper")
 #: Every parameter of a case and its default: the wing, then every field of the run configuration
-#: (:class:`rom.config.FlightConfig`, same names, same checks), model first.
+#: (:class:`rom.config.FlightConfig`, same names, same checks), model first, then the planform family.
 PARAMETERS: dict[str, object] = {"model": OPTIONS["model"].default, **{k: v[0] for k, v in WING.items()},
-                                 **{k: f.default for k, f in OPTIONS.items() if k != "model"}}
+                                 **{k: f.default for k, f in OPTIONS.items() if k != "model"},
+                                 **{k: v[0] for k, v in PLANFORM.items()}}
+#: What a case's modal model depends on (with ``planform`` != "mesh": the planform's parameters and
+#: element size instead of ``mesh``; see :func:`_structural_key`).
 STRUCTURAL = ("mesh", "modulus", "density", "thickness", "poisson")
 #: What a case's record and results.csv hold: the flight summary's values (FLIGHT_OUTPUTS) and the
 #: scaled wing's f1 and mass. REQUIRED_OUTPUTS: those every valid record has (the records of
@@ -160,11 +190,14 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
         log.warning("%d repeated case(s) dropped (equal parameter values, the first kept); %d cases remain",
                     n_given - len(cases), len(cases))
     bad = []
+    checks = {**WING, **PLANFORM}
     for i, case in enumerate(cases):
-        wrong = [(n, v, WING[n][2]) for n, v in case.items() if n in WING and not WING[n][1](v)] + problems(case)
+        wrong = [(n, v, checks[n][2]) for n, v in case.items() if n in checks and not checks[n][1](v)] \
+            + problems(case)
         bad += [f"case {i} ({_short(case)}): {name} = {value!r}, expected {what}" for name, value, what in wrong]
         if not wrong:
             try:
+                planform_of(case)
                 flight_config(case).inputs()
             except (ValueError, TypeError) as exc:
                 bad.append(f"case {i} ({_short(case)}): {exc}")
@@ -183,7 +216,8 @@ def _short(case: dict) -> str:
 #: they hold their defaults, so that the ids, and the sweep folders, of 0.1.0 stay valid.
 ADDED_AFTER_0_1 = ("roll_offset_deg", "pitch_offset_deg", "yaw_offset_deg", "kinematics", "theta", "angle_reference",
                    "wingbeats", "max_wingbeats", "max_memory_gb", "chordwise_panels", "spanwise_panels", "core_radius",
-                   "wake_length", "freestream_speed", "freestream_azimuth_deg", "freestream_elevation_deg")
+                   "wake_length", "freestream_speed", "freestream_azimuth_deg", "freestream_elevation_deg",
+                   *PLANFORM)
 
 
 def case_id(case: dict) -> str:
@@ -193,7 +227,50 @@ def case_id(case: dict) -> str:
 
 
 def _structural_key(case: dict) -> str:
-    return hashlib.sha1(json.dumps({k: case[k] for k in STRUCTURAL}, sort_keys=True).encode()).hexdigest()[:16]
+    """The key of a case's modal model in a sweep's cache (``modal/<key>_<n_modes>.npz``): a hash of
+    what the FE solve depends on. With ``planform = "mesh"`` (the default) the mesh and material,
+    as in version 0.1; with a planform family the family, its parameters, the element size (the
+    default resolved) and the material."""
+    if case.get("planform", "mesh") == "mesh":
+        key = {k: case[k] for k in STRUCTURAL}
+    else:
+        key = {k: case[k] for k in STRUCTURAL if k != "mesh"}
+        key.update(planform=case["planform"], **{k: case[k] for k in PLANFORM_FIELDS},
+                   element_size=element_size_of(case))
+    return hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+
+
+_PLANFORMS: dict[tuple, ParametricPlanform] = {}
+
+
+def planform_of(case: dict) -> ParametricPlanform | None:
+    """The parametric planform of a case (None with ``planform = "mesh"``); ValueError for a
+    parameter the family does not take or out of its range, naming it. Cached per parameter set (the
+    outline, built on demand, too)."""
+    family = case.get("planform", "mesh")
+    values = tuple(case.get(k) for k in PLANFORM_FIELDS)
+    if family == "mesh":
+        given = [k for k in (*PLANFORM_FIELDS, "element_size") if case.get(k) is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)} set, but planform = 'mesh' (the wing is the mesh file); "
+                             f"set planform to one of {', '.join(FAMILIES)}, or remove them")
+        return None
+    key = (family, *values)
+    if key not in _PLANFORMS:
+        if len(_PLANFORMS) > 100_000:
+            _PLANFORMS.clear()
+        _PLANFORMS[key] = ParametricPlanform(family, *values)
+    return _PLANFORMS[key]
+
+
+def element_size_of(case: dict) -> float | None:
+    """The target element size [m] of a parametric planform's mesh: ``element_size``, or the
+    planform's mean chord / 5 (:func:`modal.planforms.default_element_size`'s rule); None with
+    ``planform = "mesh"``."""
+    planform = planform_of(case)
+    if planform is None:
+        return None
+    return case["element_size"] if case.get("element_size") is not None else 0.2 * planform.mean_chord
 
 
 def load_spec(path: str | os.PathLike) -> dict:
@@ -223,10 +300,18 @@ def modal_model_for(case: dict, n_modes: int):
     """The finite-element modal model of a case's wing (before scaling)."""
     from flapwing import modal
 
+    material = modal.PlateMaterial(case["modulus"], case["density"], case["thickness"], case["poisson"])
+    planform = planform_of(case)
+    if planform is not None:
+        from flapwing.modal.planforms import planform_mesh
+
+        size = element_size_of(case)
+        model = modal.plate_modes(planform_mesh(planform.outline(), size), material, n_modes)
+        model.info["planform"] = {**planform.to_dict(), "element_size": size}
+        return model
     mesh_path = case["mesh"]
     if mesh_path in meshes.PLANFORMS:
         mesh_path = str(meshes.path(mesh_path))
-    material = modal.PlateMaterial(case["modulus"], case["density"], case["thickness"], case["poisson"])
     return modal.plate_modes(modal.read_mesh(mesh_path), material, n_modes)
 
 
@@ -240,8 +325,42 @@ def flight_inputs(case: dict):
     return flight_config(case).inputs()
 
 
+#: The element set-ups (scikit-fem bases, about 35 MB for 900 Argyris triangles) of the last wings
+#: flown in this process, by model: the flights of a wing share its one, and a sweep over hundreds of
+#: planforms, whose models all stay in memory, keeps only these few (not 35 MB per wing).
+_BASES: collections.OrderedDict = collections.OrderedDict()
+_MAX_BASES = 4
+
+
+def _basis_of(base):
+    """The element set-up of ``base`` (built once while it is among the last :data:`_MAX_BASES` used)."""
+    key = id(base)
+    held = _BASES.get(key)
+    if held is None or held[0]() is not base:
+        basis = base.__dict__.get("basis") or base.basis
+        held = _BASES[key] = (weakref.ref(base), basis)
+        while len(_BASES) > _MAX_BASES:
+            _BASES.popitem(last=False)
+    _BASES.move_to_end(key)
+    return held[1]
+
+
 def scaled_model(base, case: dict):
-    """Apply the case's f1_hz and mass_mg to its wing's modal model (exact scaling law)."""
-    sf = case["f1_hz"] / base.frequencies_hz[0] if case["f1_hz"] is not None else 1.0
-    sm = case["mass_mg"] * 1e-6 / base.mass if case["mass_mg"] is not None else 1.0
-    return base.scaled(sf, sm)
+    """Apply the case's f1_hz and mass_mg to its wing's modal model (exact scaling law).
+
+    The result shares ``base``'s arrays and sampled mode shapes, and holds the element set-up
+    (:func:`_basis_of`), which ``base`` itself does not keep: it goes with the last case flown."""
+    basis = _basis_of(base)
+    base.__dict__["basis"] = basis
+    try:
+        if case["f1_hz"] is None and case["mass_mg"] is None:
+            base._shape_function_cache  # made on base first: the copy's samples stay with the wing
+            model = copy.copy(base)  # scaled(1, 1) equals it bit for bit
+        else:
+            sf = case["f1_hz"] / base.frequencies_hz[0] if case["f1_hz"] is not None else 1.0
+            sm = case["mass_mg"] * 1e-6 / base.mass if case["mass_mg"] is not None else 1.0
+            model = base.scaled(sf, sm)
+    finally:
+        del base.__dict__["basis"]
+    model.__dict__["basis"] = basis
+    return model

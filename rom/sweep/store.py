@@ -14,7 +14,8 @@ import os
 import time
 from pathlib import Path
 
-from .cases import OUTPUTS, PARAMETERS, REQUIRED_OUTPUTS, _structural_key, case_id, modal_model_for, unique_cases
+from .cases import (OUTPUTS, PARAMETERS, REQUIRED_OUTPUTS, _structural_key, case_id, element_size_of, modal_model_for,
+                    planform_of, unique_cases)
 
 FORMAT = "flapwing-sweep"
 LOCK = "sweep.lock"
@@ -43,7 +44,10 @@ def _folder_lock(folder: Path):
     except ImportError:  # not POSIX: no lock
         yield
         return
-    _check_empty_or_sweep(folder)  # refused before a lock file is left in someone's folder
+    if not (folder / LOCK).exists():
+        # refused before a lock file is left in someone's folder; a folder with a lock file is (or
+        # was) a sweep's, possibly one that is just creating its files: the lock decides
+        _check_empty_or_sweep(folder)
     folder.mkdir(parents=True, exist_ok=True)
     fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
     try:
@@ -51,6 +55,7 @@ def _folder_lock(folder: Path):
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise SweepBusy(f"another sweep is running in {folder} (pid {_holder(fd)})") from None
+        _check_empty_or_sweep(folder)  # under the lock the folder is ours: is it a sweep's?
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
@@ -190,23 +195,101 @@ def read_records(folder: Path, cases: list[dict], ids: list[str], skip=()) -> di
     return out
 
 
-def _base_models(folder: Path, cases: list[dict]) -> dict:
-    """One modal model per wing, from the folder's cache (unless damaged) or a fresh FE solve."""
-    models = {}
+#: Uncached wings are solved in a process pool when there are at least this many (and more than one
+#: worker): the pool's start-up, about a second, is worth a few FE solves (0.1-0.4 s each).
+PARALLEL_SOLVES = 8
+
+
+def _base_models(folder: Path, cases: list[dict], workers: int | None = None) -> dict:
+    """One modal model per wing, from the folder's cache (unless damaged) or a fresh FE solve
+    (meshing a parametric planform first), each written to the cache as soon as it is solved, so an
+    interrupted sweep keeps them. Many uncached wings (a morphology sweep) are solved on ``workers``
+    processes (default: the machine's cores; 1: here)."""
     n_modes = max(c["retain"] for c in cases)
     first: dict[str, dict] = {}
     for c in cases:
         first.setdefault(_structural_key(c), c)
+    models, missing = {}, {}
     for key in sorted(first):
-        case = first[key]
         path = folder / "modal" / f"{key}_{n_modes}.npz"
-        model = _cached_model(path, case, n_modes) if path.exists() else None
+        model = _cached_model(path, first[key], n_modes) if path.exists() else None
         if model is None:
-            model = modal_model_for(case, n_modes)
-            model.save(path)
+            missing[key] = (first[key], path)
+        else:
+            models[key] = model
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if workers > 1 and len(missing) >= PARALLEL_SOLVES:
+        models.update(_solve_in_pool(missing, n_modes, min(workers, len(missing))))
+    else:
+        for key, (case, path) in missing.items():
+            models[key] = _solve(case, n_modes, str(path))
+    for key, model in models.items():
         model.info["sweep_key"] = f"{key}_{n_modes}"
-        models[key] = model
-    return models
+    return {key: models[key] for key in sorted(models)}
+
+
+def _solve(case: dict, n_modes: int, path: str):
+    """The FE modal model of a case's wing, also written to ``path`` (whole or not at all: a
+    temporary file renamed into place). A module-level function: a process pool pickles it."""
+    model = modal_model_for(case, n_modes)
+    final = Path(path)
+    tmp = final.with_name(f"{final.stem}.{os.getpid()}.tmp.npz")
+    model.save(tmp)
+    os.replace(tmp, final)
+    return model
+
+
+def _solver_init(parent: int) -> None:
+    """Pool worker set-up: Ctrl-C is the sweep's to handle (it stops the pool), and the worker exits
+    by itself once the sweep's process is gone (killed outright)."""
+    import signal
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.25)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(1)  # nothing to save: every solved wing is in the cache already
+            except PermissionError:
+                pass
+
+    threading.Thread(target=watch, daemon=True, name="flapwing-modal-watchdog").start()
+
+
+def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
+    """:func:`_solve` for every (case, path) of ``missing`` (by key) on a fork-server process pool
+    (not fork: numba's threads in this process make fork() unsafe); an interrupt stops the pool at
+    once, keeping the wings already cached."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["flapwing.rom.sweep.store", "flapwing.modal.planforms", "flapwing.modal.model"])
+    else:
+        ctx = mp.get_context("spawn")
+    log.info("solving %d wings on %d processes", len(missing), workers)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_solver_init,
+                               initargs=(os.getpid(),))
+    try:
+        futures = {key: pool.submit(_solve, case, n_modes, str(path)) for key, (case, path) in missing.items()}
+        out = {key: f.result() for key, f in futures.items()}
+    except BaseException:
+        processes = list((pool._processes or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            p.terminate()
+        for p in processes:
+            p.join(2.0)
+            if p.is_alive():
+                p.kill()
+        raise
+    pool.shutdown()
+    return out
 
 
 def _cached_model(path: Path, case: dict, n_modes: int):
@@ -224,6 +307,9 @@ def _cached_model(path: Path, case: dict, n_modes: int):
                                 or not math.isclose(material.poisson_ratio, case["poisson"], rel_tol=1e-12,
                                                     abs_tol=1e-15)):
             problem = "another wing's material"
+        if problem is None and case.get("planform", "mesh") != "mesh" and model.info.get("planform") != {
+                **planform_of(case).to_dict(), "element_size": element_size_of(case)}:
+            problem = "another wing's planform"
     except Exception as exc:  # a damaged file fails anywhere in numpy, zipfile or the model's checks
         problem = f"{type(exc).__name__}: {exc}"
     if problem is not None:
