@@ -3,12 +3,15 @@
 **Experimental** (issue 9 is open). Validated: the steady lift slope of rectangular wings (AR 1-20,
 against an independent horseshoe lattice and Helmbold), the impulsively started high-aspect-ratio
 wing's mid-span section against the 2D solver (Wagner), Kelvin's theorem, the added mass against
-a finite-difference linearisation of the lattice step, a smooth hover force history on the
-paper's rigid wing with peak F_z near the published 4 mN. Open: the time-step convergence in
-hover (72 -> 144 steps moves mean lift by 10 %), induced drag (span efficiency 1.02-1.05, above
-the elliptic limit), Theodorsen, the coupled flexible wings against the strip models, the
-PteraSoftware comparison and the speed measurement on an idle machine. ``prepare`` logs a
-warning saying so.
+a finite-difference linearisation of the lattice step, a smooth hover force history of the
+paper's rigid wing over two wingbeats with peak F_z near the published 4 mN. Open (VALIDATION.md,
+``scripts/uvlm3d_validation.py``): in the third wingbeat of hover at 20 x 10 panels and 72 steps
+the step-to-step alternation of F_z returns (second difference 1.0 mN; smooth at 144 steps), so
+the wake's near field still needs work (an implicit newest wake row, or a core tied to the wake
+spacing); the time-step convergence (72 -> 144 steps moves mean lift by 13 %); the coupled
+flexible wings (peak F_z 10 mN and power 40 % of DBET's: not trusted); induced drag (span
+efficiency 1.02-1.05, above the elliptic limit); Theodorsen; the PteraSoftware comparison.
+``prepare`` logs a warning saying so.
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Sec. 13.12, on the actual planform and the
 deformed mid-surface of a :class:`modal.ModalModel`, in the wing frame (x chordwise from the
@@ -56,10 +59,11 @@ reversal in hover) it regularises. **Why 0.2**: the discrete wake is a sheet of 
 spaced by the trailing edge's travel per step (about 0.24 mean chords at the tip of the paper's
 wing at 72 steps per wingbeat); a core much smaller than that spacing lets single segments pass
 within a core of the collocation points after stroke reversal, and the normal force then
-alternates from step to step (paper's rigid wing, 20 chordwise x 10 spanwise panels, 72 steps:
-step-to-step second difference 1.1 mN with r_c = 0.1, 0.08 mN with 0.2 and 0.3; with 144 steps
-and r_c = 0.05 the peak doubles to 6.8 mN), while 0.2 and 0.3 give peak F_z 3.77 and 3.88 mN
-and mean lift 1.76 and 1.81 mN (``tests/test_uvlm3d.py``); the bound segments (and the wake's newest line, which lies on
+alternates from step to step (paper's rigid wing, 20 chordwise x 10 spanwise panels, 72 steps,
+two wingbeats: step-to-step second difference 1.1 mN with r_c = 0.1, 0.08 mN with 0.2 and 0.3;
+with 144 steps and r_c = 0.05 the peak doubles to 6.8 mN), while 0.2 and 0.3 give peak F_z 3.77
+and 3.88 mN and mean lift 1.76 and 1.81 mN (``tests/test_uvlm3d.py``). In the third wingbeat the
+alternation returns at 72 steps (not at 144): see the experimental note above; the bound segments (and the wake's newest line, which lies on
 the trailing-edge line) take a core of :data:`BOUND_CORE` = 0.001 mean chords, which only keeps
 points on a segment finite (as :mod:`rom.uvlm2d`, where a core on the plate made results drift
 with dt).
