@@ -119,14 +119,18 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
             todo = [c for c, i in zip(cases, ids) if i not in done]
             log.info("%d cases, %d already done, %d to run", len(cases), len(done), len(todo))
             if todo:
-                models = _base_models(folder, todo)
                 workers = workers or os.cpu_count() or 1
-                # the first case of each wing runs here: it samples the mode shapes at the blade and
-                # panel points once, and the workers receive those samples with the model (identical
-                # results whichever process or cluster runs a case)
-                first = {}
+                models = _base_models(folder, todo, workers=workers)
+                # the first case of each wing with several cases runs here: it samples the mode shapes
+                # at the blade and panel points once, and the workers receive those samples with the
+                # model (identical results whichever process or cluster runs a case); a wing with one
+                # case (a morphology sweep) goes to the workers whole, or its flights would all run here
+                first, count = {}, {}
                 for c in todo:
-                    first.setdefault(_structural_key(c), c)
+                    key = _structural_key(c)
+                    first.setdefault(key, c)
+                    count[key] = count.get(key, 0) + 1
+                first = {k: c for k, c in first.items() if count[k] > 1}
                 if animate is not None:
                     Path(animate[0]).mkdir(exist_ok=True)
                 for key, c in first.items():
