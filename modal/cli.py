@@ -19,8 +19,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .material import PAPER_WING
-
 log = logging.getLogger("flapwing")
 
 

@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from flapwing.modal.cli import (PAPER_WING, add_commands, add_material_options, add_overwrite_option,
+from flapwing.modal.cli import (add_commands, add_material_options, add_overwrite_option,
                                 check_material_arguments, check_output_folder, modal_model, output_folder,
                                 positive_int, refuse_inputs_inside, write_outputs)
+from flapwing.modal.material import PAPER_WING
 
 from .models import MODELS
 

@@ -7,13 +7,12 @@ import os
 import re
 from pathlib import Path
 
-import meshio
 import numpy as np
 import pytest
 
 from flapwing import modal
 from flapwing.modal import MeshError
-from flapwing.modal.meshing import MeshingError, mesh_planform
+from flapwing.modal.meshing import mesh_planform
 from flapwing.modal.outline import Outline
 from flapwing.rom.cli import main
 from flapwing.rom.kinematics import kinematics_from_dict
@@ -150,7 +149,7 @@ def _mutated_model(tmp_path, model_file, name, drop_array=None, drop_header=None
 ])
 def test_incomplete_modal_model_files(capsys, tmp_path, model_file, name, change, needle):
     with np.load(model_file) as f:
-        dofs, omega, a = f["dofs"], f["omega"], f["a"]
+        dofs, a = f["dofs"], f["a"]
     arrays = {"truncated": {"dofs": dofs[:-5]}, "strings": {"omega": np.array(["1.0", "2.0"])},
               "nan": {"a": np.where(a == a.max(), np.nan, a)}}
     change = {**change, "arrays": arrays[change["arrays"]]} if "arrays" in change else change
