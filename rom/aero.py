@@ -35,6 +35,12 @@ the models of this package (:attr:`AeroModel.cacheable`).
 
 numba's cache checks only the source file of the cached function: after editing a model's hooks,
 delete ``rom/__pycache__/*.nbi`` and ``*.nbc`` (fresh installs are unaffected).
+
+**Writing hooks that are fast.** Compiled code pays an atomic reference count for every array it
+takes out of a tuple (``kernel.x``, ``state.y``): take each field into a local once per call,
+never inside a loop, and prefer few arrays with named axes over many (the first version of the
+shared loop spent 30 % of DBET's time in ``NRT_incref``/``NRT_decref``). Inside ``prange`` loops,
+write through those locals: numba's parfors drop writes made through a named tuple's attributes.
 """
 
 from __future__ import annotations
