@@ -18,7 +18,7 @@ import numpy as np
 
 from .blade_element import DBETParameters
 from .integrator import FlightSettings, FlightSetup, LoopResult, flight_setup, run_loop
-from .kinematics import Kinematics
+from .kinematics import Kinematics, rotation_matrix
 from .models import model_for
 from .structure import PAPER_DAMPING, PAPER_RETAINED_MODES, inertial_moment, modal_acceleration, period_mean
 from .vacuum import Vacuum
@@ -174,7 +174,7 @@ def flight_result(model, setup: FlightSetup, settings: FlightSettings, loop: Loo
     ddq = modal_acceleration(s, W, dW, hist_q, hist_dq, loop.history.Q)
     m0 = inertial_moment(s, W, dW, hist_q, hist_dq, ddq)
     m_total = m0 - m_aero
-    rot = kinematics.rotation(np.arange(n_steps) * dt)
+    rot = rotation_matrix(*kin_out.angles.T)  # the samples above, not a second evaluation
     stations = station_points(model)
     phi_te = model.evaluate(stations).phi[:, :s.n_modes]
     return FlightResult(

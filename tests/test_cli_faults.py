@@ -42,21 +42,22 @@ def one_error_line(err: str, status: int, code: int, *needles) -> str:
     return lines[0]
 
 
-@pytest.fixture(scope="module")
-def model_file(tmp_path_factory):
-    path = tmp_path_factory.mktemp("faults") / "wing.npz"
-    modal.plate_modes(modal.structured_rectangle(0.05, 0.02, 2, 4), modal.PlateMaterial(7.3e7, 235.5, 0.17e-3), 2
+def _saved_wing(tmp_path_factory, name: str, modulus: float):
+    path = tmp_path_factory.mktemp("faults") / name
+    modal.plate_modes(modal.structured_rectangle(0.05, 0.02, 2, 4), modal.PlateMaterial(modulus, 235.5, 0.17e-3), 2
                       ).save(path)
     return path
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    return _saved_wing(tmp_path_factory, "wing.npz", 7.3e7)
 
 
 @pytest.fixture(scope="module")
 def soft_model_file(tmp_path_factory):
     """A wing so soft that centrifugal softening destabilises it: the flight diverges (exit 3)."""
-    path = tmp_path_factory.mktemp("faults") / "soft.npz"
-    modal.plate_modes(modal.structured_rectangle(0.05, 0.02, 2, 4), modal.PlateMaterial(5e5, 235.5, 0.17e-3), 2
-                      ).save(path)
-    return path
+    return _saved_wing(tmp_path_factory, "soft.npz", 5e5)
 
 
 # ------------------------------------------------------------------------------------------ mesh
