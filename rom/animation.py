@@ -31,7 +31,8 @@ import numpy as np
 
 from .probes import nodal_curvature, nodal_thickness, principal_strains, surface_strain
 
-__all__ = ["WingFrames", "element_load_matrix", "wing_frames", "write_animation", "write_gif", "write_time_series"]
+__all__ = ["WingFrames", "element_load_matrix", "wing_frames", "write_animation", "write_collection", "write_gif",
+           "write_time_series"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,11 +148,22 @@ def write_time_series(model, result, kinematics, out_dir, frames: int = 50, stem
                                        "force_inertial": f.force_inertial[k].copy()})
         meshio.write(out / name, mesh, file_format="vtu")
         paths.append(str(out / name))
-        entries.append(f'    <DataSet timestep="{f.time[k]:.12g}" group="" part="0" file={quoteattr(name)}/>')
-    pvd = out / f"{stem}.pvd"
-    pvd.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
-                   "  <Collection>\n" + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
-    return {"pvd": str(pvd), "vtu": paths}
+        entries.append((float(f.time[k]), name))
+    pvd = write_collection(out / f"{stem}.pvd", entries)
+    return {"pvd": pvd, "vtu": paths}
+
+
+def write_collection(path, datasets) -> str:
+    """ParaView's time-series collection ``path`` (.pvd) of ``datasets``, (time [s], file name
+    relative to the .pvd's folder) pairs; written whole (a temporary file renamed into place), so
+    write it after the files it lists. Returns the path."""
+    path = Path(path)
+    lines = [f'    <DataSet timestep="{t:.12g}" group="" part="0" file={quoteattr(name)}/>' for t, name in datasets]
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+                   "  <Collection>\n" + "\n".join(lines) + "\n  </Collection>\n</VTKFile>\n")
+    os.replace(tmp, path)
+    return str(path)
 
 
 def write_gif(model, result, kinematics, path, frames: int = 50, fps: float = 20.0,

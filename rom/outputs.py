@@ -25,7 +25,10 @@ def add_output_options(parser) -> None:
     parser.add_argument("--probes", metavar="FILE", default=None,
                         help="CSV of named probes, lines 'name,x,y' [m] (header optional)")
     parser.add_argument("--animate", action="store_true",
-                        help="write the last wingbeat in 3D: wing.pvd (ParaView time series) and wing.gif")
+                        help="write the last wingbeat in 3D: wing.pvd (ParaView time series) and wing.gif; with "
+                             "--model uvlm3d also lattice.pvd (+ lattice_NNNN.vtp, one per step): the bound panels "
+                             "with ring strength, pressure jump and force, and the wake rings (replays the flight's "
+                             "lattice: about the flight's time again)")
     parser.add_argument("--frames", type=int, default=50, metavar="N",
                         help="frames of the animation over the last wingbeat (default 50)")
 
@@ -59,7 +62,9 @@ def write_flight_outputs(model, result, kinematics, args, out_dir, label: str | 
 
     Always: ``strain_map`` (``peak_strain.png`` unless ``args.no_plots``, ``peak_strain.vtu``) and the
     :meth:`StrainMap.summary` keys; with ``--probe``/``--probes``: ``probes.csv``; with ``--animate``:
-    ``wing.pvd`` (+ ``wing_NNNN.vtu``) and ``wing.gif`` with ``args.frames`` frames.
+    ``wing.pvd`` (+ ``wing_NNNN.vtu``) and ``wing.gif`` with ``args.frames`` frames, and for a uvlm3d
+    flight ``lattice_pvd``, ``lattice.pvd`` (+ ``lattice_NNNN.vtp`` per step: :mod:`rom.lattice_vtk`;
+    its parameters and damping from ``args``' flight options, :func:`rom.config.config_from_cli`).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -73,4 +78,12 @@ def write_flight_outputs(model, result, kinematics, args, out_dir, label: str | 
         files["probes"] = write_probes_csv(probe_histories(model, result, probes), out / "probes.csv")
     if getattr(args, "animate", False):
         files.update(write_animation(model, result, kinematics, out, frames=getattr(args, "frames", 50)))
+        if result.model == "uvlm3d":
+            from .config import config_from_cli
+            from .lattice_vtk import write_lattice_series
+
+            config = config_from_cli(args, model="uvlm3d")
+            lattice = write_lattice_series(model, result, kinematics, config.aero_parameters(), out,
+                                           damping=config.damping)
+            files.update({"lattice_pvd": lattice["pvd"], "lattice_vtp": lattice["vtp"]})
     return {**smap.summary(), "files": files}
