@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from .polygon import counter_clockwise, cross_z, signed_area
 from .vein_lines import VeinLine
@@ -364,6 +363,8 @@ class Outline:
     @property
     def diameter(self) -> float:
         """Largest distance [m] between two vertices."""
+        from scipy.spatial import ConvexHull  # here: scipy.spatial costs 0.1-0.3 s to import
+
         hull = self.points[ConvexHull(self.points).vertices]
         d = hull[:, None, :] - hull[None, :, :]
         return float(np.sqrt(np.max(np.einsum("ijk,ijk->ij", d, d))))

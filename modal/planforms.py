@@ -36,7 +36,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .outline import Outline, rectangle_outline
 from .polygon import signed_area
@@ -165,6 +164,8 @@ def ellington_construction(length: float, mean_chord: float, area: float, r2: fl
     ``achieved_r2``, ``root_chord``, ``area``. No range checks: see :func:`ellington`.
     """
     wing = _Beta(length, mean_chord, area, root_offset, sweep, sweep_start, n_vertices)
+    from scipy.optimize import brentq  # here: importing scipy.optimize costs 0.2-0.5 s per process
+
     model_r2 = brentq(lambda m: polygon_r2(_outline_points(wing, m)) - r2, r2 - 0.08, r2 + 0.08, xtol=1e-12)
     points = _outline_points(wing, model_r2)
     # Leading edge: from the tip (largest y) along the swept part and x = 0 to the root.

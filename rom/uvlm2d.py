@@ -80,21 +80,68 @@ class UVLMParameters:
             raise ValueError(f"shed_fraction must be in (0, 1], got {self.shed_fraction!r}")
 
 
-@njit(cache=True, fastmath=True)
-def _induced(px, pz, vx, vz, gam, n, rco2, out):
-    """Add the velocity induced at point (px, pz) by vortices v[:n] (Eq. 23-24) to out (2,)."""
-    u = 0.0
-    w = 0.0
+@njit(cache=True, error_model="numpy")
+def _induced_sums(targets, vortices, rco2, out):
+    """out = (su, sw) (n_t,): the velocity (u, w) induced at the points targets = (tx, tz, n_t),
+    (tx, tz)[:n_t], by the vortices = (vx, vz, gam, n), v[:n] (Eq. 23-24), overwritten. The loop
+    over the points is the inner one, so that it vectorises without reordering any point's sum
+    (sources in order); r² >= rco2 > 0."""
+    tx, tz, n_t = targets
+    vx, vz, gam, n = vortices
+    su, sw = out
+    for i in range(n_t):
+        su[i] = 0.0
+        sw[i] = 0.0
     for k in range(n):
-        dx = px - vx[k]
-        dz = pz - vz[k]
+        x, z, g = vx[k], vz[k], gam[k]
+        for i in range(n_t):
+            dx = tx[i] - x
+            dz = tz[i] - z
+            r2 = dx * dx + dz * dz
+            r2 = r2 if r2 > rco2 else rco2
+            f = g / (TWO_PI * r2)
+            su[i] += f * dz
+            sw[i] -= f * dx
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def _self_induced_sums(x, z, gam, n, rco2, su, sw):
+    """su, sw (n,) = the velocity (u, w) induced at each of the vortices (x, z, gam)[:n] by all the
+    others (Eq. 23-24; a vortex induces nothing at its own centre), overwritten. Each pair's
+    kernel 1 / (2 pi r²) is computed once and used for both (half the divisions of
+    :func:`_induced_sums`); fastmath lets the inner sums vectorise (round-off order only)."""
+    for i in range(n):
+        su[i] = 0.0
+        sw[i] = 0.0
+    for k in range(n):
+        xk, zk, gk = x[k], z[k], gam[k]
+        uk = 0.0
+        wk = 0.0
+        for i in range(k):
+            dx = x[i] - xk
+            dz = z[i] - zk
+            r2 = dx * dx + dz * dz
+            r2 = r2 if r2 > rco2 else rco2
+            f = 1.0 / (TWO_PI * r2)
+            su[i] += gk * f * dz
+            sw[i] -= gk * f * dx
+            uk -= gam[i] * f * dz
+            wk += gam[i] * f * dx
+        su[k] += uk
+        sw[k] += wk
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_influence(cx, cz, tx, tz, n, vx, vz, out):
+    """out[:n] = the normal velocity at the control points (cx, cz)[:n], normals (-tz, tx), of a
+    unit vortex at (vx, vz) (plain Biot-Savart: :func:`_point_vortex` with no cut-off)."""
+    for i in range(n):
+        dx = cx[i] - vx
+        dz = cz[i] - vz
         r2 = dx * dx + dz * dz
-        r2 = r2 if r2 > rco2 else rco2
-        f = gam[k] / (TWO_PI * r2)
-        u += f * dz
-        w -= f * dx
-    out[0] += u
-    out[1] += w
+        r2 = r2 if r2 > 0.0 else 0.0
+        f = 1.0 / (TWO_PI * r2)
+        out[i] = (f * dz) * (-tz[i]) + (-f * dx) * tx[i]
 
 
 @njit(cache=True)
@@ -183,34 +230,34 @@ def plate_step(panel, frame, par, wake, n_wake, gammas, step, out):
     wz = wake[:, 1]
     wg = wake[:, 2]
 
-    # linear system: N_p non-penetration rows + Kelvin
-    a = np.zeros((npan + 1, npan + 1))
+    # linear system: N_p non-penetration rows + Kelvin, built column by column (a = at.T)
+    at = np.empty((npan + 1, npan + 1))
     rhs = np.zeros(npan + 1)
     vel = np.zeros(2)
+    su = np.empty(max(npan, n_wake + 1))
+    sw = np.empty(max(npan, n_wake + 1))
+    _induced_sums((cx, cz, npan), (wx, wz, wg, n_wake), tiny2, (su, sw))
+    for j in range(npan + 1):
+        _normal_influence(cx, cz, tx, tz, npan, px[j] if j < npan else sx, pz[j] if j < npan else sz, at[j])
     for i in range(npan):
         nx, nz = -tz[i], tx[i]
-        for j in range(npan):
-            u, ww = _point_vortex(cx[i], cz[i], px[j], pz[j], 0.0)
-            a[i, j] = u * nx + ww * nz
-        u, ww = _point_vortex(cx[i], cz[i], sx, sz, 0.0)
-        a[i, npan] = u * nx + ww * nz
-        vel[0] = -(v0x + w * cz[i]) - cvx[i]
-        vel[1] = -(v0z - w * cx[i]) - cvz[i]
-        _induced(cx[i], cz[i], wx, wz, wg, n_wake, tiny2, vel)
+        vel[0] = -(v0x + w * cz[i]) - cvx[i] + su[i]
+        vel[1] = -(v0z - w * cx[i]) - cvz[i] + sw[i]
         rhs[i] = -(vel[0] * nx + vel[1] * nz)
     total_prev = 0.0
     for j in range(npan):
-        a[npan, j] = 1.0
+        at[j, npan] = 1.0
         total_prev += gamma_prev[j]
-    a[npan, npan] = 1.0
+    at[npan, npan] = 1.0
     rhs[npan] = total_prev
-    sol = np.linalg.solve(a, rhs)
+    sol = np.linalg.solve(at.T, rhs)
     shed = sol[npan]
 
     # pressure (Eq. 27) and panel forces
     cum = 0.0
     cum1 = 0.0
     cum2 = 0.0
+    _induced_sums((px, pz, npan), (wx, wz, wg, n_wake), tiny2, (su, sw))
     for i in range(npan):
         gamma[i] = sol[i]
         # potential jump averaged over panel i: upstream vortices plus half of its own (Γ_i spread
@@ -222,9 +269,8 @@ def plate_step(panel, frame, par, wake, n_wake, gammas, step, out):
         cum1 += gamma_prev[i]
         cum2 += gamma_prev2[i]
         dcum = backward_difference(mid, mid1, mid2, step, dt)
-        vel[0] = -(v0x + w * pz[i]) - pvx[i]
-        vel[1] = -(v0z - w * px[i]) - pvz[i]
-        _induced(px[i], pz[i], wx, wz, wg, n_wake, tiny2, vel)
+        vel[0] = -(v0x + w * pz[i]) - pvx[i] + su[i]
+        vel[1] = -(v0z - w * px[i]) - pvz[i] + sw[i]
         u, ww = _point_vortex(px[i], pz[i], sx, sz, 0.0)
         vel[0] += shed * u
         vel[1] += shed * ww
@@ -248,13 +294,13 @@ def plate_step(panel, frame, par, wake, n_wake, gammas, step, out):
     gs[n_wake] = shed
     newx = np.empty(n_all)
     newz = np.empty(n_all)
+    bu = np.empty(n_all)
+    bw = np.empty(n_all)
+    _self_induced_sums(xs, zs, gs, n_all, rco2, su, sw)
+    _induced_sums((xs, zs, n_all), (px, pz, sol, npan), rco2, (bu, bw))
     for k in range(n_all):
-        vel[0] = -(v0x + w * zs[k])
-        vel[1] = -(v0z - w * xs[k])
-        _induced(xs[k], zs[k], xs, zs, gs, n_all, rco2, vel)
-        _induced(xs[k], zs[k], px, pz, sol, npan, rco2, vel)
-        newx[k] = xs[k] + dt * vel[0]
-        newz[k] = zs[k] + dt * vel[1]
+        newx[k] = xs[k] + dt * ((-(v0x + w * zs[k]) + su[k]) + bu[k])
+        newz[k] = zs[k] + dt * ((-(v0z - w * xs[k]) + sw[k]) + bw[k])
     drop = n_all - n_wake_max if n_all > n_wake_max else 0
     m = n_all - drop
     for k in range(m):

@@ -283,3 +283,12 @@ def test_bad_animate_frames_are_refused_before_anything_runs(tmp_path, capsys):
         main(["sweep", "paper", "-o", str(tmp_path / "p"), "--animate", "--frames", "0"])
     assert exit_.value.code == 2
     assert "--frames" in capsys.readouterr().err and not (tmp_path / "p").exists()
+
+
+def test_the_fork_servers_warm_up_flight_runs():
+    """The fork server's preload flies one tiny DBET case (rom.sweep.warmup); it swallows failures
+    (an optimisation only), so this is where a broken warm-up shows."""
+    from flapwing.rom.sweep import pools, warmup
+
+    assert warmup.WARMED
+    assert "flapwing.rom.sweep.warmup" in pools.PRELOAD

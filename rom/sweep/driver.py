@@ -14,6 +14,7 @@ from pathlib import Path
 
 from .cases import MAX_CASES, _structural_key, case_id, expand
 from .executors import _run_dask, _run_local, run_chunk
+from .pools import start_server
 from .store import _base_models, _folder_lock, _prepare_folder, pending_record, read_records, write_table
 
 log = logging.getLogger(__package__)  # "flapwing.rom.sweep", the logger name before the split
@@ -120,6 +121,8 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
             log.info("%d cases, %d already done, %d to run", len(cases), len(done), len(todo))
             if todo:
                 workers = workers or os.cpu_count() or 1
+                if scheduler is None and workers > 1:
+                    start_server()  # its imports overlap this process's set-up
                 models = _base_models(folder, todo, workers=workers)
                 # the first case of each wing with several cases runs here: it samples the mode shapes
                 # at the blade and panel points once, and the workers receive those samples with the

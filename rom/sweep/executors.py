@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .continuation import Continuation, order_cases
+from .pools import pool_context
 from .store import FORMAT, write_record
 
 log = logging.getLogger(__package__)
@@ -209,16 +210,10 @@ def _run_local(models, todo, folder: Path, workers: int, progress, animate=None)
                 out += records
                 bar.update(len(records))
             return out
-        import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         chunks = _chunks(todo, workers * 8)
-        # a fork server, not fork: numba's OpenMP threads in this process make fork() unsafe
-        if "forkserver" in mp.get_all_start_methods():
-            ctx = mp.get_context("forkserver")
-            ctx.set_forkserver_preload(["flapwing.rom.sweep.executors", "flapwing.rom.flight", "flapwing.rom.uvlm"])
-        else:
-            ctx = mp.get_context("spawn")
+        ctx = pool_context()
         threads = max(1, (os.cpu_count() or 1) // workers)
         me = os.getpid()
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,

@@ -264,14 +264,11 @@ def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
     """:func:`_solve` for every (case, path) of ``missing`` (by key) on a fork-server process pool
     (not fork: numba's threads in this process make fork() unsafe); an interrupt stops the pool at
     once, keeping the wings already cached."""
-    import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["flapwing.rom.sweep.store", "flapwing.modal.planforms", "flapwing.modal.model"])
-    else:
-        ctx = mp.get_context("spawn")
+    from .pools import pool_context
+
+    ctx = pool_context()
     log.info("solving %d wings on %d processes", len(missing), workers)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_solver_init,
                                initargs=(os.getpid(),))
