@@ -247,3 +247,26 @@ def test_the_written_lattice_satisfies_non_penetration(flexible, flight, series)
         speed = np.linalg.norm(np.cross(flight.omega_wing[k], targets), axis=1).max()
         assert np.abs(np.einsum("pc,pc->p", u, nrm.reshape(-1, 3))).max() < 1e-9 * speed
         assert np.abs(np.einsum("pc,pc->p", v, nrm.reshape(-1, 3))).max() > 0.1 * speed  # the rings do work
+
+
+def test_a_uvlm3d_sweep_animates_the_lattice_too(tmp_path):
+    """`flapwing sweep --animate` on uvlm3d cases: each case's folder holds lattice.pvd and one .vtp
+    per step of its last wingbeat, the sum of whose panel forces is that case's flight's force."""
+    from flapwing.rom.sweep import run_sweep
+    from flapwing.rom.sweep.cases import expand, case_id
+
+    spec = {"base": {"model": "uvlm3d", "chordwise_panels": 3, "spanwise_panels": 2, "steps_per_wingbeat": STEPS,
+                     "wingbeats": 2},
+            "grid": {"f1_hz": [45.0]}}
+    out = tmp_path / "s"
+    s = run_sweep(spec, out, workers=1, progress=False, animate_frames=2)
+    assert s.completed == 1
+    (case,) = expand(spec)
+    folder = out / "animations" / case_id(case)
+    entries = read_pvd(folder / "lattice.pvd")
+    assert len(entries) == STEPS and all((folder / name).exists() for _, name in entries)
+    _, _, cells, field = read_vtp(folder / entries[5][1])
+    bound = cells["kind"] == 0
+    assert bound.sum() == 3 * 2
+    assert np.allclose(cells["force"][bound].sum(axis=0), field["force_inertial"].ravel(), rtol=1e-9,
+                       atol=1e-12 * np.abs(field["force_inertial"]).max())

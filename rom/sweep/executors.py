@@ -77,14 +77,17 @@ def _run_case(base, case: dict, animate, start) -> tuple[dict, object]:
         record.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     record["seconds"] = time.perf_counter() - t0
     if animate is not None and record["status"] == "ok":
-        write_case_animation(model, result, inputs[0], Path(animate[0]), record["id"], int(animate[1]))
+        write_case_animation(model, result, inputs, Path(animate[0]), record["id"], int(animate[1]), config.damping)
     final = result.final_state if record["status"] == "ok" else None
     return record, final
 
 
-def write_case_animation(model, result, kinematics, folder: Path, name: str, frames: int) -> Path:
+def write_case_animation(model, result, inputs: tuple, folder: Path, name: str, frames: int,
+                         damping=None) -> Path:
     """``folder/name/`` with the animation of a flight, whole or not at all (a temporary folder of
-    this process renamed into place; an older ``folder/name`` is replaced)."""
+    this process renamed into place; an older ``folder/name`` is replaced): ``wing.pvd`` and
+    ``wing.gif``, and for a uvlm3d flight ``lattice.pvd`` (:mod:`rom.lattice_vtk`). ``inputs``:
+    the case's (kinematics, aerodynamic parameters, settings); ``damping`` as the flight's."""
     import shutil
 
     from ..animation import write_animation
@@ -92,7 +95,12 @@ def write_case_animation(model, result, kinematics, folder: Path, name: str, fra
     final = folder / name
     tmp = folder / f"{name}.{os.getpid()}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
+    kinematics, aero = inputs[0], inputs[1]
     write_animation(model, result, kinematics, tmp, frames=frames)
+    if result.model == "uvlm3d":
+        from ..lattice_vtk import write_lattice_series
+
+        write_lattice_series(model, result, kinematics, aero, tmp, damping=damping)
     if final.exists():
         shutil.rmtree(final)
     os.replace(tmp, final)
