@@ -8,7 +8,9 @@ machine's measured peak (numpy/OpenBLAS dgemm on all cores, n = 3000).
 Operation counts per blade and step (N_p panels, N_w wake vortices in use; one Biot-Savart
 interaction with cut-off = 10 flops, one influence coefficient = 15 flops):
 influence matrix 15 N_p (N_p + 1); wake on control and vortex points 2 x 10 N_p N_w;
-LU solve (2/3)(N_p+1)^3 + 2 (N_p+1)^2; wake convection 10 (N_w+1)(N_w+1+N_p).
+LU solve (2/3)(N_p+1)^3 + 2 (N_p+1)^2; wake convection 10 (N_w+1)(N_w+1+N_p) as if every pair were
+evaluated twice (the symmetric self-induction of rom.uvlm2d evaluates each wake pair once, with 16
+flops for both ends, so the rate below counts the work of the plain sum).
 
     python scripts/bench_uvlm.py [--repeat 5]
 """

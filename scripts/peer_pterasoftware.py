@@ -29,7 +29,8 @@ on a 7.3e11 Pa plate).
 
 Diagnostics (ours, at the first free stream) isolate the differences: Ω half a step back,
 PteraSoftware's bound-vortex core, PteraSoftware's load formula applied post hoc to our
-circulation, other wake cores (VALIDATION.md). ``main()`` returns the numbers (dict); plotting and
+circulation, other wake cores (VALIDATION.md; scripts/peer_pterasoftware_budget.py takes the
+difference apart completely). ``main()`` returns the numbers (dict); plotting and
 writing only when ``out`` is given; ``--timing`` only times both codes (BENCHMARKS.md).
 """
 
@@ -217,12 +218,16 @@ def ptera_force_method(nc: int, ns: int, steps: int, wingbeats: int, speed: floa
     from flapwing.rom.uvlm3d import velocity_field
 
     n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius)
-    ring = np.concatenate([lattice.corners[1, -1, :, :2], np.zeros((ns + 1, 1))], axis=1)  # TE ring line (ns+1, 3)
-    mid, seg = 0.5 * (ring[:-1] + ring[1:]), ring[1:] - ring[:-1]  # (ns, 3) midpoints, +y segments [m]
-    induced = np.zeros((n, ns, 3))
+    # the trailing-edge ring line of each step (it moves with the step's travel): segment midpoints and
+    # +y vectors (n, ns, 3) [m] from the bound segments of the step's solve, and the induced velocity there
+    mid, seg, induced = (np.zeros((n, ns, 3)) for _ in range(3))
 
     def record(k, state):
-        induced[k] = velocity_field(state, mid)
+        nw = int(state.count[0]) - 1  # wake rings at this step's solve
+        first = ((nw + 1) * ns + nw * (ns + 1) if nw > 0 else 0) + nc * ns
+        a, b = state.seg[:3, first:first + ns].T, state.seg[3:6, first:first + ns].T
+        mid[k], seg[k] = 0.5 * (a + b), b - a
+        induced[k] = velocity_field(state, mid[k])
 
     h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
     rho = params.air_density
@@ -238,9 +243,9 @@ def ptera_force_method(nc: int, ns: int, steps: int, wingbeats: int, speed: floa
     unsteady = np.zeros((n, 3))
     unsteady[:, 2] = rho * area * (ptera_rate - ours_rate).sum(axis=(1, 2))
     vinf = np.einsum("tji,j->ti", rot, params.freestream)  # R^T V_inf (n, 3)
-    u = vinf[:, None, :] - np.cross(omega[:, None, :], mid[None, :, :]) + induced  # (n, ns, 3) air rel. to the wing
+    u = vinf[:, None, :] - np.cross(omega[:, None, :], mid) + induced  # (n, ns, 3) air rel. to the wing
     strength = g_prev[:, -1, :] - g[:, -1, :]  # (n, ns)
-    te = rho * np.einsum("tj,tjc->tc", strength, np.cross(u, seg[None, :, :]))
+    te = rho * np.einsum("tj,tjc->tc", strength, np.cross(u, seg))
     force = h.force + unsteady + te
     return {"time": t, "force_inertial": np.einsum("tij,tj->ti", rot, force), "force_wing": force,
             "unsteady_wing": unsteady, "te_wing": te, "run_s": float("nan")}

@@ -85,3 +85,22 @@ def test_reduced_case_against_pterasoftware(reduced):
     assert m["ours 0.01"]["mean_lift_n"] == pytest.approx(m["ours hover"]["mean_lift_n"], rel=0.05)
     assert r["geometry_max_m"] < 1e-12
     assert (out / "fz_history.csv").stat().st_size > 0 and (out / "fz_history.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_budget_closes_on_pterasoftware():
+    """Ours with PteraSoftware's three modelling choices (its bound core, its age-grown wake cores,
+    its force formula: scripts/peer_pterasoftware_budget.py, VALIDATION.md) reproduces
+    PteraSoftware, while ours as committed is above it in peak F_z. 10 x 5 panels, 72 steps, 2
+    wingbeats, V = 1e-4 U_tip, wingbeat 2 (2026-12-15: PteraSoftware 2.043 mN mean lift, 4.309 mN
+    peak; ours +2.5 %, +7.7 %; ours with its choices +0.2 %, +0.4 %; full case -1.2 %, -0.7 %);
+    about 30 s."""
+    _peer_with_pterasoftware()
+    spec = importlib.util.spec_from_file_location("peer_pterasoftware_budget", SCRIPT.parent / "peer_pterasoftware_budget.py")
+    budget = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(budget)
+    r = budget.closure(10, 5, 72, 2)
+    ptera, ours, closed = (r[k][1] for k in ("ptera", "ours", "ours with PteraSoftware's choices"))
+    assert closed[0] == pytest.approx(ptera[0], rel=0.02)
+    assert closed[1] == pytest.approx(ptera[1], rel=0.02)
+    assert ours[1] / ptera[1] - 1 > 0.05  # without them the peak differs: the closure is not trivial
