@@ -19,6 +19,7 @@ every half RK4 sub-step, histories, the model's state) so a run can be refused b
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -41,7 +42,16 @@ def highest_harmonic(kinematics) -> int:
 
 
 def minimum_steps(kinematics) -> int:
-    """The fewest output steps per wingbeat for these kinematics: max(24, 6 H)."""
+    """The fewest output steps per wingbeat for these kinematics: max(24, 6 H) (remembered for the
+    last few kinematics, as :func:`rom.kinematics.period_samples`: every case of a sweep asks)."""
+    try:
+        return _minimum_steps(kinematics)
+    except TypeError:  # a signal type without a hash
+        return max(MIN_STEPS, SAMPLES_PER_HARMONIC * highest_harmonic(kinematics))
+
+
+@functools.lru_cache(maxsize=16)
+def _minimum_steps(kinematics) -> int:
     return max(MIN_STEPS, SAMPLES_PER_HARMONIC * highest_harmonic(kinematics))
 
 

@@ -16,6 +16,7 @@ import threading
 import time
 from pathlib import Path
 
+from ..config import OPTIONS
 from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .continuation import Continuation, order_cases
 from .pools import pool_context
@@ -54,6 +55,24 @@ def _fly(config, model, inputs, start):
     return config.fly(model, inputs)
 
 
+_INPUTS: dict = {}  #: this process's (FlightConfig, its inputs) by a case's flight options
+_MAX_INPUTS = 64
+
+
+def _flight_inputs(case: dict) -> tuple:
+    """(config, (kinematics, aerodynamic parameters, settings)) of a case, built and checked once
+    per process for every set of flight options (all Fig. 12 cases share one; frozen objects)."""
+    key = repr([case[k] for k in OPTIONS])
+    hit = _INPUTS.get(key)
+    if hit is None:
+        config = flight_config(case)
+        hit = (config, config.inputs())
+        if len(_INPUTS) >= _MAX_INPUTS:
+            _INPUTS.clear()
+        _INPUTS[key] = hit
+    return hit
+
+
 def _run_case(base, case: dict, animate, start) -> tuple[dict, object]:
     """(record, the flight's final state or None) of one case (:func:`run_case`)."""
     from ..flight import DivergenceError
@@ -63,8 +82,7 @@ def _run_case(base, case: dict, animate, start) -> tuple[dict, object]:
     result = None
     try:
         model = scaled_model(base, case)
-        config = flight_config(case)
-        inputs = config.inputs()
+        config, inputs = _flight_inputs(case)
         result = _fly(config, model, inputs, start)
         s = result.summary()
         outputs = {**{k: s[k] for k in FLIGHT_OUTPUTS},
