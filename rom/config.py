@@ -148,6 +148,9 @@ class FlightConfig:
                                  f"n = 2) as a fraction of the mean chord (default {UVLM3DParameters.core_radius:g})", _A)
     wake_length: int | None = _option(None, "optional_positive_int", "uvlm3d wake rows kept, newest first "
                                       "(default: all)", _A)
+    wake_viscosity: float = _option(UVLM3DParameters.wake_viscosity, "non_negative", "uvlm3d wake cores grow with "
+                                    "age as Lamb-Oseen vortices of this viscosity [m^2/s] (default 0: fixed cores; "
+                                    "6e-5 smooths a hovering wing's old wake, VALIDATION.md)", _A)
     freestream_speed: float = _option(0.0, "non_negative", "uvlm3d uniform free stream [m/s] in the inertial frame "
                                       "(default 0: hover)", _A)
     freestream_azimuth_deg: float = _option(0.0, "finite", "uvlm3d free-stream direction in the inertial Y-Z plane "

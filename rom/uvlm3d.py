@@ -80,7 +80,9 @@ and 3.88 mN and mean lift 1.76 and 1.81 mN (before the trailing-edge ring line f
 VALIDATION.md has the current table). The bound segments (and the wake's newest line, which lies
 on the trailing-edge line) take a core of :data:`BOUND_CORE` = 0.001 mean chords for the velocities
 on the wing, which only keeps points on a segment finite (as :mod:`rom.uvlm2d`, where a core on the plate made results drift
-with dt).
+with dt). Optionally (``wake_viscosity`` ν_w > 0) the wake's cores grow with age as Lamb-Oseen
+vortices', r_c² = r_c0² + 4 λ ν_w t_age (:func:`age_cores`), which calms a hovering wing's old
+wake (VALIDATION.md).
 
 **Loads** (an equivalent force method to K&P's pressure jump, as PteraSoftware's, validated against the
 lift slope, the Trefftz-plane drag and Wagner in ``tests/test_uvlm3d.py``): the steady part is
@@ -96,7 +98,13 @@ components, the moment about O and Q_k = Σ F_z φ_k (:mod:`rom.loads`).
 
 **Coupling.** As the strip model (:mod:`rom.uvlm`): the lattice is advanced once per output step
 (``step_load``), with an implicit modal added mass M_a (:func:`added_mass`, the lattice linearised
-in q̇ at rest), G = Q + M_a q̈_lag.
+in q̇ at rest), G = Q + M_a q̈_lag. It is stable down to an added-mass ratio of 4 (the light-wing
+test). In hover the whole free wake is chaotic once the wing meets the wake of its previous
+wingbeat (a 1e-10 m perturbation grows about 10³ per wingbeat, rigid wing too), so coupled flights
+then have no periodic state and rough loads; with ``wake_length`` half a wingbeat (36 rows at 72
+steps) they converge to one, and aged wake cores (``wake_viscosity``) make the whole wake's loads
+smooth again (VALIDATION.md; a per-step M_a from the current lattice, or a strongly coupled step,
+measured no better).
 
 Arrays: components last; lattice axes (chordwise i, spanwise j), wake axes (age k, spanwise j).
 """
@@ -125,6 +133,8 @@ BOUND_CORE = 1e-3
 #: to the air behind the trailing edge (K&P Sec. 13.12: 0.2-0.3; rom.uvlm2d's shed_fraction)
 SHED_FRACTION = 0.25
 MAX_WAKE_GIB = 4.0  #: refuse a wake whose arrays would need more memory [GiB]
+#: Lamb-Oseen core: r_c² = 4 λ ν t for the radius of the largest swirl (λ = 1.25643; Ramasamy & Leishman)
+LAMB_OSEEN = 1.25643
 
 log = logging.getLogger(__name__)
 
@@ -138,7 +148,12 @@ class UVLM3DParameters:
     corners; wake_length : wake rings kept per spanwise column, newest first
     (None: all); freestream_speed [m/s] and freestream_direction (3,) the air's velocity direction
     in the inertial frame (normalised); air_density [kg m^-3]; free_wake : False convects the wake
-    with V_∞ only (a prescribed wake, for steady validation); implicit_added_mass : as rom.uvlm.
+    with V_∞ only (a prescribed wake, for steady validation); implicit_added_mass : as rom.uvlm;
+    wake_viscosity ν_w [m² s⁻¹]: the wake's cores grow with age as Lamb-Oseen vortices,
+    r_c² = r_c0² + 4 λ ν_w t_age (λ = :data:`LAMB_OSEEN`; 0, the default: a fixed core). In hover
+    the whole wake with a fixed core is chaotic from the third wingbeat; 6e-5 (4 times the air's
+    kinematic viscosity) cuts the roughness of the paper's coupled wings' loads by an order of
+    magnitude, without making their flights periodic (VALIDATION.md).
     """
 
     chordwise_panels: int = 8
@@ -150,6 +165,7 @@ class UVLM3DParameters:
     air_density: float = AIR_DENSITY
     free_wake: bool = True
     implicit_added_mass: bool = True
+    wake_viscosity: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("chordwise_panels", "spanwise_panels"):
@@ -169,6 +185,9 @@ class UVLM3DParameters:
             raise ValueError(f"freestream_direction must be a non-zero 3-vector, got {self.freestream_direction!r}")
         if not (np.isfinite(self.air_density) and self.air_density >= 0):
             raise ValueError(f"air_density must be finite and >= 0, got {self.air_density!r}")
+        if isinstance(self.wake_viscosity, bool) or not (isinstance(self.wake_viscosity, (int, float)) and
+                                                         np.isfinite(self.wake_viscosity) and self.wake_viscosity >= 0):
+            raise ValueError(f"wake_viscosity must be finite and >= 0 [m^2/s], got {self.wake_viscosity!r}")
 
     @property
     def freestream(self) -> np.ndarray:
@@ -384,6 +403,26 @@ def grid_segments(pts, gam, n_rows, seg, offset, rc, rc_first):
 
 
 @njit(cache=True)
+def age_cores(seg, nw, ns, rc, growth):
+    """Give the wake's segments seg[:, :n_wseg] (:func:`grid_segments` order, line i and row i of
+    age i steps, i + 1/2 for a row's chordwise segments) the core r_c² = rc² + growth · age;
+    the newest line (age 0) keeps its bound core."""
+    for i in range(1, nw + 1):
+        r2 = rc * rc + growth * i
+        for j in range(ns):
+            k = i * ns + j
+            l2 = (seg[3, k] - seg[0, k]) ** 2 + (seg[4, k] - seg[1, k]) ** 2 + (seg[5, k] - seg[2, k]) ** 2
+            seg[7, k] = r2 * r2 * l2 * l2
+    c0 = (nw + 1) * ns
+    for j in range(ns + 1):
+        for i in range(nw):
+            k = c0 + j * nw + i
+            r2 = rc * rc + growth * (i + 0.5)
+            l2 = (seg[3, k] - seg[0, k]) ** 2 + (seg[4, k] - seg[1, k]) ** 2 + (seg[5, k] - seg[2, k]) ** 2
+            seg[7, k] = r2 * r2 * l2 * l2
+
+
+@njit(cache=True)
 def deformed_lattice(corners, q, dq):
     """Deformed panel and ring corners (2, nc + 1, ns + 1, 3) [m] and their z velocities (2, nc + 1,
     ns + 1) [m/s]; collocation points, normals (nc, ns, 3), panel areas (nc, ns) [m²]."""
@@ -478,9 +517,10 @@ def trailing_edge_ring_line(te, te_velocity, vinf, om, dt, out):
 #: frame (n_frame, 4, 3): rows 0-2 R (wing -> inertial) and row 3 V_∞ [m/s] (inertial) at the output
 #: steps, indexed by step % n_frame; rho [kg m^-3]; rc the wake's core radius, rc_bound the bound
 #: segments' [m]; dt [s]; free_wake 1/0;
-#: added_mass M_a (n_modes, n_modes).
+#: added_mass M_a (n_modes, n_modes); core_growth [m²] the growth of a wake core's r_c² per step of
+#: age (4 λ ν_w dt, :class:`UVLM3DParameters`).
 Lattice3DKernel = namedtuple("Lattice3DKernel", ["corners", "load_phi", "frame", "rho", "rc", "rc_bound", "dt",
-                                                 "free_wake", "added_mass"])
+                                                 "free_wake", "added_mass", "core_growth"])
 #: The lattice's state: wake (n_max + 1, ns + 1, 3) corner lines in the inertial frame [m], newest
 #: first; wake_gamma (n_max, ns) ring strengths [m²/s]; count (3,) int64: rings in use, rings ever
 #: shed, segments of the last solve in use; seg (8, n_seg_max) those segments (wake then bound, wing
@@ -530,6 +570,8 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
     count[2] = n_wseg + n_bseg
     if nw > 0:
         grid_segments(wk, wake_gamma, nw, seg, 0, rc, rc_bound)
+        if g.core_growth > 0.0:
+            age_cores(seg, nw, ns, rc, g.core_growth)
 
     # 1. non-penetration: A Γ = -(u_kin + v_wake) · n
     tcol = col.reshape(npan, 3)
@@ -581,7 +623,7 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
         rc4 = rc ** 4
         for k in range(n_all):
             l2 = (seg[3, k] - seg[0, k]) ** 2 + (seg[4, k] - seg[1, k]) ** 2 + (seg[5, k] - seg[2, k]) ** 2
-            s32[7, k] = rc4 * l2 * l2
+            s32[7, k] = max(rc4 * l2 * l2, seg[7, k]) if k < n_wseg else rc4 * l2 * l2  # aged wake cores
         velocities32(targets[n_load:].astype(np.float32), s32, n_all, vt32)
         for p in range(n_wp):
             for c in range(3):
@@ -735,12 +777,13 @@ def new_state(lattice: Lattice, n_wake_max: int, n_modes: int) -> tuple:
 
 
 def make_kernel(lattice: Lattice, frame: np.ndarray, rho: float, core_radius: float, dt: float, free_wake: bool,
-                added: np.ndarray) -> tuple:
-    """The compiled lattice's constant inputs; core_radius as a fraction of the mean chord."""
+                added: np.ndarray, wake_viscosity: float = 0.0) -> tuple:
+    """The compiled lattice's constant inputs; core_radius as a fraction of the mean chord,
+    wake_viscosity [m² s⁻¹] (:class:`UVLM3DParameters`)."""
     return Lattice3DKernel(lattice.corners, lattice.load_phi, np.ascontiguousarray(frame, dtype=float), float(rho),
                            float(core_radius * lattice.mean_chord), float(BOUND_CORE * lattice.mean_chord), float(dt),
                            int(bool(free_wake)),
-                           np.ascontiguousarray(added, dtype=float))
+                           np.ascontiguousarray(added, dtype=float), float(4.0 * LAMB_OSEEN * wake_viscosity * dt))
 
 
 @dataclass(frozen=True, eq=False)
@@ -780,7 +823,7 @@ def simulate_wing(lattice: Lattice, dt: float, n_steps: int, rotation=None, free
     dq = np.zeros((n_steps, nm)) if dq is None else np.asarray(dq, float)
     n_max = n_steps if params.wake_length is None else int(params.wake_length)
     kernel = make_kernel(lattice, frame, params.air_density, params.core_radius, dt, params.free_wake,
-                         np.zeros((nm, nm)))
+                         np.zeros((nm, nm)), params.wake_viscosity)
     st = new_state(lattice, n_max, nm)
     nc, ns = lattice.shape
     force, moment = np.zeros((n_steps, 3)), np.zeros((n_steps, 3))
@@ -864,7 +907,8 @@ def prepare(model, params: UVLM3DParameters, setup) -> Prepared:
     offset = mean_trailing_edge_offset(lattice, setup.kinematics, params, setup.dt)
     ma = added_mass(lattice.corners, lattice.load_phi, float(params.air_density), BOUND_CORE * lattice.mean_chord,
                     offset) if params.implicit_added_mass else np.zeros((nm, nm))
-    kernel = make_kernel(lattice, frame, params.air_density, params.core_radius, setup.dt, params.free_wake, ma)
+    kernel = make_kernel(lattice, frame, params.air_density, params.core_radius, setup.dt, params.free_wake, ma,
+                         params.wake_viscosity)
     return Prepared(kernel, new_state(lattice, n_max, nm), ma, {
         "n_blades": ns, "chordwise_panels": nc, "spanwise_panels": ns, "core_radius": params.core_radius,
         "wake_length": params.wake_length, "freestream_mps": params.freestream.tolist(),
@@ -877,7 +921,7 @@ def from_config(config) -> UVLM3DParameters:
                             freestream_speed=config.freestream_speed,
                             freestream_direction=freestream_direction(np.radians(config.freestream_azimuth_deg),
                                                                       np.radians(config.freestream_elevation_deg)),
-                            air_density=config.air_density)
+                            air_density=config.air_density, wake_viscosity=float(config.wake_viscosity))
 
 
 MODEL = AeroModel("uvlm3d", UVLM3DParameters, 72, Lattice3DKernel, prepare, uvlm3d_step_load, no_stage_load,

@@ -7,7 +7,14 @@
    normal force, mean lift, the largest step-to-step second difference of F_z in it); and the
    mean lift of each of the three wingbeats of the rectangle's lattice (``wingbeat_means``).
 2. The flexible, medium and stiff wings coupled to their two modes, 6 wingbeats from rest: tip
-   deflection, peak F_x, F_y, F_z, mean lift and power for DBET, the strip UVLM and the 3D UVLM.
+   deflection, peak F_x, F_y, F_z, mean lift and power for DBET, the strip UVLM and the 3D UVLM
+   (the whole wake); and the 3D UVLM with the wake truncated to half a wingbeat, flown to a
+   periodic state (``coupled_periodic``), the rigid wing with it.
+3. Why the whole-wake flights are not smooth (``wake_chaos``, ``realisations``): a 1e-10 m
+   perturbation of the rigid wing's wake grows by orders of magnitude per wingbeat, and the stiff
+   wing's sixth-wingbeat roughness changes by orders of magnitude between flights that differ
+   only by round-off (Young's modulus x (1 + k 1e-12)); with wake cores growing with age
+   (``coupled_aged``, ``wake_viscosity``) the whole wake's loads are smooth.
 """
 
 from __future__ import annotations
@@ -71,6 +78,81 @@ def wingbeat_means(nc: int = 20, ns: int = 10, steps=(72, 144, 288), wingbeats: 
     return rows
 
 
+def _coupled_row(name: str, label: str, r) -> dict:
+    s = r.summary()
+    fz = r.force_wing[:, 2]
+    return {"wing": name, "model": label, "tip_mm": 1e3 * s["tip_te_peak_deflection_m"],
+            "root_mm": 1e3 * s["root_te_peak_deflection_m"],
+            "second_difference_mn": 1e3 * np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max(),
+            "peak_f_mn": [1e3 * v for v in s["peak_wing_force_n"]], "mean_lift_mn": 1e3 * s["mean_lift_n"],
+            "power_mw": 1e3 * s["mean_power_w"], "wingbeats": s["wingbeats_run"], "converged": s["converged"]}
+
+
+PERIODIC_WAKE_ROWS = 36  #: half a wingbeat at 72 steps: the coupled flights then become periodic
+
+
+def coupled_periodic(fast: bool = False, wake_length: int = PERIODIC_WAKE_ROWS) -> list[dict]:
+    """The 3D UVLM (20 x 10, 72 steps) with the newest ``wake_length`` wake rows kept, flown to a
+    periodic state (change of q per wingbeat below 1e-5): flexible, medium, stiff and rigid."""
+    params = UVLM3DParameters(chordwise_panels=20, spanwise_panels=10, wake_length=wake_length)
+    rows = []
+    for name in (["stiff"] if fast else ["flexible", "medium", "stiff", "rigid"]):
+        r = fly(wing(WINGS[name]), Kinematics.harmonic(), params,
+                settings=FlightSettings(steps_per_wingbeat=72, tolerance=1e-5, max_wingbeats=40))
+        rows.append(_coupled_row(name, f"uvlm3d, {wake_length} wake rows, periodic", r))
+    return rows
+
+
+AGED_WAKE_VISCOSITY = 6e-5  #: ν_w [m²/s] of the aged-core flights (4 times the air's kinematic viscosity)
+
+
+def coupled_aged(fast: bool = False, wake_viscosity: float = AGED_WAKE_VISCOSITY) -> list[dict]:
+    """The 3D UVLM (20 x 10, 72 steps, the whole wake) with wake cores growing with age
+    (``wake_viscosity``), 6 wingbeats from rest: flexible, medium, stiff and rigid."""
+    params = UVLM3DParameters(chordwise_panels=20, spanwise_panels=10, wake_viscosity=wake_viscosity)
+    return [_coupled_row(name, f"uvlm3d, whole wake, ν_w = {wake_viscosity:g}, 6 wingbeats",
+                         fly(wing(WINGS[name]), Kinematics.harmonic(), params,
+                             settings=FlightSettings(steps_per_wingbeat=72, wingbeats=6)))
+            for name in (["stiff"] if fast else ["flexible", "medium", "stiff", "rigid"])]
+
+
+def realisations(name: str = "stiff", n: int = 4, wingbeats: int = 6, wake_viscosity: float = 0.0) -> list[dict]:
+    """The whole-wake flight of one wing repeated with Young's modulus x (1 + k 1e-12), k = 0..n-1
+    (round-off-sized changes): the last wingbeat's largest step-to-step second difference of F_z,
+    peak F_z and mean lift of each."""
+    rows = []
+    for k in range(n):
+        m = wing(WINGS[name] * (1.0 + 1e-12 * k))
+        r = fly(m, Kinematics.harmonic(), UVLM3DParameters(chordwise_panels=20, spanwise_panels=10,
+                                                           wake_viscosity=wake_viscosity),
+                settings=FlightSettings(steps_per_wingbeat=72, wingbeats=wingbeats))
+        rows.append({"wing": name, "k": k, "wake_viscosity": wake_viscosity, **_coupled_row(name, "uvlm3d", r)})
+    return rows
+
+
+def wake_chaos(nc: int = 20, ns: int = 10, n: int = 72, wingbeats: int = 6, size: float = 1e-10) -> list[float]:
+    """The rigid rectangle in hover (``simulate_wing``, whole free wake) twice, the second with every
+    wake corner moved by ``size`` [m] (random, seed 0) at the end of the first wingbeat: the largest
+    |ΔF_z| [N] in each later wingbeat (its growth is the wake's sensitivity)."""
+    from flapwing.rom.uvlm3d import planform_lattice, simulate_wing
+
+    kin = Kinematics.harmonic()
+    lat = planform_lattice(np.linspace(0.0, 0.05, ns + 1), np.zeros(ns + 1), np.full(ns + 1, 0.02), nc)
+    t = np.arange(n * wingbeats) * kin.period / n
+    noise = np.random.default_rng(0)
+
+    def kick(k, st):
+        if k == n - 1:
+            st.wake[:] += size * noise.standard_normal(st.wake.shape)
+
+    runs = [simulate_wing(lat, kin.period / n, n * wingbeats, rotation=kin.rotation(t),
+                          omega=kin.evaluate(t).angular_velocity,
+                          params=UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns), callback=cb).force[:, 2]
+            for cb in (None, kick)]
+    diff = np.abs(runs[1] - runs[0]).reshape(wingbeats, n).max(axis=1)
+    return diff[1:].tolist()
+
+
 def coupled_wings(fast: bool = False) -> list[dict]:
     rows = []
     # the whole 3D wake: in hover the old wake stays near the wing, and dropping its oldest rings
@@ -82,20 +164,17 @@ def coupled_wings(fast: bool = False) -> list[dict]:
         m = wing(WINGS[name])
         for label, params in models.items():
             r = fly(m, Kinematics.harmonic(), params, settings=FlightSettings(wingbeats=6))
-            s = r.summary()
-            fz = r.force_wing[:, 2]
-            rows.append({"wing": name, "model": label, "tip_mm": 1e3 * s["tip_te_peak_deflection_m"],
-                         "root_mm": 1e3 * s["root_te_peak_deflection_m"],
-                         "second_difference_mn": 1e3 * np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max(),
-                         "peak_f_mn": [1e3 * v for v in s["peak_wing_force_n"]], "mean_lift_mn": 1e3 * s["mean_lift_n"],
-                         "power_mw": 1e3 * s["mean_power_w"], "wingbeats": s["wingbeats_run"]})
+            rows.append(_coupled_row(name, label + (", whole wake, 6 wingbeats" if label == "uvlm3d" else ""), r))
     return rows
 
 
 def main(fast: bool = False) -> dict:
     logging.getLogger("flapwing.rom.uvlm3d").setLevel(logging.ERROR)
     return {"hover": hover_sensitivity(fast), "wingbeats": wingbeat_means(steps=(72,) if fast else (72, 144, 288)),
-            "coupled": coupled_wings(fast)}
+            "coupled": coupled_wings(fast) + coupled_periodic(fast) + coupled_aged(fast),
+            "realisations": realisations(n=2 if fast else 4) + realisations(n=2 if fast else 3,
+                                                                             wake_viscosity=AGED_WAKE_VISCOSITY),
+            "chaos": wake_chaos(wingbeats=3 if fast else 6)}
 
 
 def tables(r: dict) -> str:
@@ -115,6 +194,13 @@ def tables(r: dict) -> str:
         f = ", ".join(f"{v:.2f}" for v in c["peak_f_mn"])
         out.append(f"| {c['wing']} | {c['model']} | {c['tip_mm']:.2f}, {c['root_mm']:.2f} | {f} | {c['mean_lift_mn']:.3f} | "
                    f"{c['power_mw']:.3f} | {c['second_difference_mn']:.3f} |")
+    out += ["", ("| wing | ν_w [m²/s] | E x (1 + k 1e-12), k | tip TE deflection [mm] | max 2nd difference of F_z, "
+                 "wingbeat 6 [mN] | peak F_z [mN] | mean lift [mN] |"), "|---|---|---|---|---|---|---|"]
+    for c in r["realisations"]:
+        out.append(f"| {c['wing']} | {c['wake_viscosity']:g} | {c['k']} | {c['tip_mm']:.2f} | {c['second_difference_mn']:.3f} | "
+                   f"{c['peak_f_mn'][2]:.2f} | {c['mean_lift_mn']:.3f} |")
+    out += ["", "rigid wing, a 1e-10 m wake perturbation after wingbeat 1: largest |ΔF_z| in wingbeats 2.. [N]: "
+            + ", ".join(f"{v:.2g}" for v in r["chaos"])]
     return "\n".join(out)
 
 

@@ -315,6 +315,65 @@ def test_coupled_loads_replay_and_balance_energy(flexible):
     assert abs(work_felt.sum() - work_lat.sum()) < 0.05 * np.abs(work_lat).sum()
 
 
+def test_implicit_added_mass_keeps_a_light_wing_stable():
+    """The strip model's light-wing test (tests/test_uvlm.py) with the 3D lattice: the paper's
+    rectangle at 1/14 of its mass with the same f₁ (E and ρ both / 14), so that the 3D added mass
+    is 4 modal masses (M_a₁₁ = 4.04 on this 4 x 4 lattice; the 3D M_a is 0.29 of the paper's wing
+    against the strip model's 0.36, so 1/10 of the mass would give 2.9). Plain explicit staggering
+    diverges within the first wingbeat; with the implicit added mass the flight reaches a periodic
+    state to 1e-5 with a smooth force. The wake is truncated to a quarter wingbeat (18 rows, as the
+    strip test keeps 50 of 200 steps): with the whole wake a hovering lattice's wake is chaotic
+    after a few wingbeats (VALIDATION.md) and no flight is periodic."""
+    from dataclasses import replace
+
+    from flapwing.rom.flight import DivergenceError
+    from flapwing.rom.integrator import flight_setup
+
+    light = modal.plate_modes(MESH, modal.PlateMaterial(7.3e7 / 14, 235.5 / 14, 0.17e-3), 2)
+    params = UVLM3DParameters(chordwise_panels=4, spanwise_panels=4, wake_length=18)
+    setup = flight_setup(light, PAPER, 2, 0.05, FlightSettings(steps_per_wingbeat=72, wingbeats=1), 72)
+    ma = uvlm3d.prepare(light, params, setup).added_mass
+    assert 3.5 < ma[0, 0] < 4.5 and 2.5 < ma[1, 1] < 4.5  # the added-mass ratio of the strip test
+    with pytest.raises(DivergenceError, match="wingbeat 1"):
+        fly(light, PAPER, replace(params, implicit_added_mass=False),
+            settings=FlightSettings(steps_per_wingbeat=72, wingbeats=1))
+    r = fly(light, PAPER, params, settings=FlightSettings(steps_per_wingbeat=72, tolerance=1e-5, max_wingbeats=8))
+    assert r.converged and np.isfinite(r.q).all()
+    fz = r.force_wing[:, 2]
+    assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() < 0.1 * np.abs(fz).max()  # measured 5 %
+
+
+def test_stiff_wing_is_periodic_with_half_a_wingbeat_of_wake_and_chaotic_with_all():
+    """The roughness of the coupled medium and stiff wings (VALIDATION.md) is the whole free wake's,
+    not the coupling's. The stiff wing (2.4e8 Pa, ω₁ dt = 0.64 at 72 steps) on a coarse 4 x 4
+    lattice: with the newest 36 wake rows (half a wingbeat) kept, the coupled flight converges to
+    a periodic state (change of q per wingbeat 1e-4 after 5 wingbeats, 2e-6 after 7, falling by a
+    factor of 3 or more per wingbeat: an attracting orbit) with a smooth F_z (second difference 9 %
+    of the peak); with the whole wake the wing meets the tangle of its earlier wakes from the third
+    wingbeat on, q changes by 30-80 % from one wingbeat to the next and F_z is rough (the wake's
+    sensitivity: a 1e-10 m perturbation of the rigid wing's wake reaches the size of the force
+    within three wingbeats, scripts/uvlm3d_validation.py); with wake cores that grow with age
+    (``wake_viscosity``) the whole wake's loads are smooth again."""
+    stiff = modal.plate_modes(MESH, modal.PlateMaterial(2.4e8, 235.5, 0.17e-3), 2)
+    short = UVLM3DParameters(chordwise_panels=4, spanwise_panels=4, wake_length=36)
+    r = fly(stiff, PAPER, short, settings=FlightSettings(steps_per_wingbeat=72, tolerance=1e-4, max_wingbeats=6))
+    assert r.converged and r.summary()["wingbeats_run"] == 5
+    assert np.all(r.convergence[3:] < r.convergence[2:-1] / 3)
+    fz = r.force_wing[:, 2]
+    assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() < 0.15 * np.abs(fz).max()
+    whole = fly(stiff, PAPER, UVLM3DParameters(chordwise_panels=4, spanwise_panels=4),
+                settings=FlightSettings(steps_per_wingbeat=72, wingbeats=5))
+    assert np.all(whole.convergence[2:] > 0.1)  # measured 0.32, 0.78, 0.73
+    fz = whole.force_wing[:, 2]
+    assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() > 0.3 * np.abs(fz).max()  # measured 72 %
+    # the whole wake with cores growing as Lamb-Oseen vortices' (ν_w = 4 ν_air)
+    aged = fly(stiff, PAPER, UVLM3DParameters(chordwise_panels=4, spanwise_panels=4, wake_viscosity=6e-5),
+               settings=FlightSettings(steps_per_wingbeat=72, wingbeats=5))
+    fz = aged.force_wing[:, 2]
+    assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() < 0.1 * np.abs(fz).max()  # measured 3.5 %
+    assert aged.convergence[2] < 0.1  # measured 0.047
+
+
 def test_rigid_flapping_gives_a_spanwise_force_and_lift():
     """The paper's rigid wing in hover (Table I): F_y non-zero (strip models have none), lift
     positive and of the strip models' order (VALIDATION.md)."""
@@ -334,6 +393,8 @@ def test_rigid_flapping_gives_a_spanwise_force_and_lift():
     ({"core_radius": -1.0}, "core_radius must be a positive"),
     ({"wake_length": 0}, "wake_length must be a positive integer"),
     ({"freestream_speed": -1.0}, "freestream_speed must be"),
+    ({"wake_viscosity": -1e-5}, "wake_viscosity must be finite and >= 0"),
+    ({"wake_viscosity": float("nan")}, "wake_viscosity must be finite and >= 0"),
 ])
 def test_bad_parameters_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -404,3 +465,16 @@ def test_hover_is_converging_in_the_time_step():
     assert b2 == pytest.approx(a2, rel=1e-2) and bp == pytest.approx(ap, rel=1e-2)
     assert b1 == pytest.approx(a1, rel=2.5e-2)
     assert a2 == pytest.approx(1.9776e-3, rel=2e-3)  # regression pin
+
+
+def test_wake_viscosity_is_a_flight_option():
+    """`--wake-viscosity` (FlightConfig, sweeps) reaches UVLM3DParameters; a negative one is refused
+    naming the option; at its default it leaves a sweep case's id as before (ADDED_AFTER_0_1)."""
+    from flapwing.rom.config import FlightConfig
+    from flapwing.rom.sweep.cases import ADDED_AFTER_0_1
+
+    assert FlightConfig(model="uvlm3d", wake_viscosity=6e-5).aero_parameters().wake_viscosity == 6e-5
+    assert FlightConfig(model="uvlm3d").aero_parameters().wake_viscosity == 0.0
+    with pytest.raises(ValueError, match="wake_viscosity"):
+        FlightConfig(model="uvlm3d", wake_viscosity=-1.0)
+    assert "wake_viscosity" in ADDED_AFTER_0_1

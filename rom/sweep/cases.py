@@ -217,7 +217,7 @@ def _short(case: dict) -> str:
 ADDED_AFTER_0_1 = ("roll_offset_deg", "pitch_offset_deg", "yaw_offset_deg", "kinematics", "theta", "angle_reference",
                    "wingbeats", "max_wingbeats", "max_memory_gb", "chordwise_panels", "spanwise_panels", "core_radius",
                    "wake_length", "freestream_speed", "freestream_azimuth_deg", "freestream_elevation_deg",
-                   "force_resolution", *PLANFORM)
+                   "force_resolution", "wake_viscosity", *PLANFORM)
 
 
 def case_id(case: dict) -> str:
