@@ -18,7 +18,7 @@ import numpy as np
 
 from .blade_element import DBETParameters
 from .integrator import FlightSettings, FlightSetup, LoopResult, WarmStart, flight_setup, run_loop
-from .kinematics import Kinematics, period_samples, rotation_matrix
+from .kinematics import Kinematics, period_rotation, period_samples
 from .memo import per_mesh
 from .models import model_for
 from .structure import PAPER_RETAINED_MODES, inertial_moment, modal_acceleration, period_mean
@@ -178,7 +178,7 @@ def flight_result(model, setup: FlightSetup, settings: FlightSettings, loop: Loo
     ddq = modal_acceleration(s, W, dW, hist_q, hist_dq, loop.history.Q)
     m0 = inertial_moment(s, W, dW, hist_q, hist_dq, ddq)
     m_total = m0 - m_aero
-    rot = rotation_matrix(*kin_out.angles.T)  # the samples above, not a second evaluation
+    rot = period_rotation(kinematics, n_steps, dt)  # at the samples above, not a second evaluation
     stations = station_points(model)
     phi_te = model.evaluate(stations).phi[:, :s.n_modes]
     return FlightResult(

@@ -256,6 +256,22 @@ def period_samples(kinematics: Kinematics, n: int, step: float) -> KinematicStat
         return kinematics.evaluate(np.arange(n) * step)
 
 
+def period_rotation(kinematics: Kinematics, n: int, step: float) -> np.ndarray:
+    """(n, 3, 3) R = Rx(α) Ry(β) Rz(γ) at the samples of :func:`period_samples` (the same angles),
+    read-only and remembered alike."""
+    try:
+        return _period_rotation(kinematics, int(n), float(step))
+    except TypeError:  # a signal type without a hash
+        return rotation_matrix(*period_samples(kinematics, n, step).angles.T)
+
+
+@functools.lru_cache(maxsize=32)
+def _period_rotation(kinematics: Kinematics, n: int, step: float) -> np.ndarray:
+    rot = rotation_matrix(*_period_samples(kinematics, n, step).angles.T)
+    rot.setflags(write=False)
+    return rot
+
+
 def rotation_matrix(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray) -> np.ndarray:
     """(n, 3, 3) Rx(α) Ry(β) Rz(γ) for angle arrays (n,) [rad]."""
     ca, sa, cb, sb, cg, sg = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)

@@ -145,19 +145,62 @@ def angular_momentum(s: ModalStructure, omega_wing, q, dq) -> np.ndarray:
 
 
 def inertial_moment(s: ModalStructure, omega_wing, domega_wing, q, dq, ddq) -> np.ndarray:
-    """M_0 = Ω × H_0 + dH_0/dt (n_t, 3) [N m], Eq. 15, dH_0/dt analytic."""
-    ez = np.array([0.0, 0.0, 1.0])
-    W, dW = omega_wing, domega_wing
-    a_W, a_dW = W @ s.a.T, dW @ s.a.T
-    Wz, dWz = W[:, 2:3], dW[:, 2:3]
-    q2 = np.sum(q * q, axis=1, keepdims=True)
-    dq2 = 2.0 * np.sum(q * dq, axis=1, keepdims=True)
-    dH = (dW @ s.inertia.T
-          - np.sum(dq * a_W + q * a_dW, axis=1, keepdims=True) * ez
-          - ddq @ s.b
-          - dWz * (q @ s.a) - Wz * (dq @ s.a)
-          + (dW - dWz * ez) * q2 + (W - Wz * ez) * dq2)
-    return np.cross(W, angular_momentum(s, W, q, dq)) + dH
+    """M_0 = Ω × H_0 + dH_0/dt (n_t, 3) [N m], Eq. 15, dH_0/dt analytic (H_0 as
+    :func:`angular_momentum`); Ω, dΩ/dt (n_t, 3), q, q̇, q̈ (n_t, n)."""
+    c = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+    W = c(omega_wing)
+    out = np.empty((W.shape[0], 3))
+    _inertial_moment((W, c(domega_wing)), (c(q), c(dq), c(ddq)), c(s.a), c(s.b), c(s.inertia), out)
+    return out
+
+
+@njit(cache=True)
+def _inertial_moment(omega, state, a, b, inertia, out):
+    """:func:`inertial_moment` sample by sample into ``out`` (n_t, 3), omega = (Ω, dΩ/dt),
+    state = (q, q̇, q̈): with A = Σ q_k a_k, H_0 = I Ω - (q·aΩ) e_z - Σ q̇_k b_k - Ω_z A
+    + (Ω - Ω_z e_z) |q|² and its time derivative."""
+    W, dW = omega
+    q, dq, ddq = state
+    nm = q.shape[1]
+    A, dA, B, dB = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    h, dh = np.empty(3), np.empty(3)
+    for t in range(W.shape[0]):
+        w0, w1, w2 = W[t, 0], W[t, 1], W[t, 2]
+        d0, d1, d2 = dW[t, 0], dW[t, 1], dW[t, 2]
+        q2 = 0.0
+        dq2 = 0.0
+        qaw = 0.0  # Σ q_k (a_k · Ω)
+        dqaw = 0.0  # Σ q̇_k (a_k · Ω) + q_k (a_k · dΩ/dt)
+        for i in range(3):
+            A[i] = 0.0
+            dA[i] = 0.0
+            B[i] = 0.0
+            dB[i] = 0.0
+        for k in range(nm):
+            qk, dqk, ddqk = q[t, k], dq[t, k], ddq[t, k]
+            aw = a[k, 0] * w0 + a[k, 1] * w1 + a[k, 2] * w2
+            adw = a[k, 0] * d0 + a[k, 1] * d1 + a[k, 2] * d2
+            q2 += qk * qk
+            dq2 += 2.0 * qk * dqk
+            qaw += qk * aw
+            dqaw += dqk * aw + qk * adw
+            for i in range(3):
+                A[i] += qk * a[k, i]
+                dA[i] += dqk * a[k, i]
+                B[i] += dqk * b[k, i]
+                dB[i] += ddqk * b[k, i]
+        for i in range(3):
+            h[i] = inertia[i, 0] * w0 + inertia[i, 1] * w1 + inertia[i, 2] * w2 - B[i] - w2 * A[i]
+            dh[i] = inertia[i, 0] * d0 + inertia[i, 1] * d1 + inertia[i, 2] * d2 - dB[i] - d2 * A[i] - w2 * dA[i]
+        h[0] += w0 * q2
+        h[1] += w1 * q2
+        h[2] -= qaw
+        dh[0] += d0 * q2 + w0 * dq2
+        dh[1] += d1 * q2 + w1 * dq2
+        dh[2] -= dqaw
+        out[t, 0] = w1 * h[2] - w2 * h[1] + dh[0]
+        out[t, 1] = w2 * h[0] - w0 * h[2] + dh[1]
+        out[t, 2] = w0 * h[1] - w1 * h[0] + dh[2]
 
 
 def period_mean(values: np.ndarray) -> np.ndarray:

@@ -191,20 +191,55 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
                     n_given - len(cases), len(cases))
     bad = []
     checks = {**WING, **PLANFORM}
+    fine: set = set()  # (name, type, value) found in range, and the flight and planform options checked
     for i, case in enumerate(cases):
-        wrong = [(n, v, checks[n][2]) for n, v in case.items() if n in checks and not checks[n][1](v)] \
-            + problems(case)
+        seen = _seen_fine(case, fine)
+        wrong = [] if seen else \
+            [(n, v, checks[n][2]) for n, v in case.items() if n in checks and not checks[n][1](v)] + problems(case)
         bad += [f"case {i} ({_short(case)}): {name} = {value!r}, expected {what}" for name, value, what in wrong]
         if not wrong:
+            if not seen:
+                _note_fine(case, fine)
+            keys = (("planform", repr([case.get(k) for k in (*PLANFORM, "element_size")])),
+                    ("flight", repr([case[k] for k in OPTIONS])))
+            if all(k in fine for k in keys):
+                continue
             try:
                 planform_of(case)
                 flight_config(case).inputs()
+                fine.update(keys)
             except (ValueError, TypeError) as exc:
                 bad.append(f"case {i} ({_short(case)}): {exc}")
     if bad:
         more = f" (and {len(bad) - 5} more)" if len(bad) > 5 else ""
         raise ValueError("values out of range:\n  " + "\n  ".join(bad[:5]) + more)
     return cases
+
+
+def _value_key(name: str, value):
+    """A hashable key for one parameter value (None for an unhashable one: checked every time)."""
+    try:
+        key = (name, type(value), value)
+        hash(key)
+        return key
+    except TypeError:
+        return None
+
+
+def _seen_fine(case: dict, fine: set) -> bool:
+    """Every value of ``case`` already found in range in an earlier case of the same sweep."""
+    for n, v in case.items():
+        key = _value_key(n, v)
+        if key is None or key not in fine:
+            return False
+    return True
+
+
+def _note_fine(case: dict, fine: set) -> None:
+    for n, v in case.items():
+        key = _value_key(n, v)
+        if key is not None:
+            fine.add(key)
 
 
 def _short(case: dict) -> str:
