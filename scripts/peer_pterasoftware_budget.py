@@ -106,7 +106,8 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
                "                m += 1\n"
                "        return k\n") + old
         s = _replace(s, old, new)
-        s = _replace(s, "            s32[7, k] = rc4 * l2 * l2", "            s32[7, k] = seg[7, k]  # each segment's own core")
+        s = _replace(s, "            s32[7, k] = max(rc4 * l2 * l2, seg[7, k]) if k < n_wseg else rc4 * l2 * l2",
+                     "            s32[7, k] = seg[7, k]  # each segment's own core")
     name = f"uvlm3d_ptera_{'cores' if wake_cores else 'bound'}"
     path = folder / f"{name}.py"
     path.write_text(s)

@@ -104,3 +104,54 @@ def test_budget_closes_on_pterasoftware():
     assert closed[0] == pytest.approx(ptera[0], rel=0.02)
     assert closed[1] == pytest.approx(ptera[1], rel=0.02)
     assert ours[1] / ptera[1] - 1 > 0.05  # without them the peak differs: the closure is not trivial
+
+
+@pytest.mark.slow
+def test_impulsive_start_against_pterasoftware():
+    """Impulsively started flat rectangle, AR 4, α = 5°, 4 x 8 panels, U dt = c/4, free wake in both,
+    10 chords (scripts/peer_impulsive_start.py --fast; about 5 s once PteraSoftware's kernels are
+    compiled). Measured 2026-12-15 (uvlm3d sha256 b5e5a3a8...): C_L ours / Ptera - 1 = +0.03, -0.38,
+    -0.73, -0.79 % at s = 1, 2, 5, 10 chords (the largest difference from s = 1 on, 0.79 % of
+    PteraSoftware's last C_L: its bound and wake cores and its force formula, VALIDATION.md). The
+    bound, 1.2 %, leaves 0.4 points above that (both codes are deterministic); it is specific to this case (the full
+    AR 4 and AR 8 cases, 30 chords, reach 0.95 and 1.33 %). At s = 0+ the codes differ by their
+    modelling choices, each checked apart: (1) the bound core (PteraSoftware's 0.03 c̄) raises its
+    first-step circulation C_Γ by 3.4 % (bounds 2-5 %); with its initial cores cut 30-fold C_Γ
+    equals ours (measured 0.004 %; bound 0.5 %); (2) the force formula: PteraSoftware's
+    Kutta-Joukowski term on the trailing-edge ring line (-ρ U Γ_TE Δy at the first step) and its
+    unsteady term with the ring's own strength (ρ U Γ_TE Δy / 2 more than our panel mean) put ours'
+    first-step C_L above its cut-core one by C_Γ / 2 (measured 0.0681 against 0.0680; bound 2e-3).
+    How it fails (measured by swapping ours' side): ours with a prescribed wake, 1.34 % from s = 1
+    (first assertion on the build-up); ours with U dt = c/2, C_Γ(0+) +25 % and the C_L(0+) identity
+    off by 0.23; ours with cosine spanwise spacing, C_Γ(0+) -9 %; the lattice corners are compared
+    directly (a different chord, span or spacing). The build-up bound alone would pass the last two
+    (1.1 and 1.0 %), which the first-step checks catch."""
+    _peer_with_pterasoftware()
+    spec = importlib.util.spec_from_file_location("peer_impulsive_start", SCRIPT.parent / "peer_impulsive_start.py")
+    imp = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(imp)
+    r = imp.compare(4.0, 4, 8, 10.0)
+    s, runs = r["summary"], r["runs"]
+    assert s["geometry_max_m"] < 1e-12
+    assert s["max_rel_diff_from_s1"] < 0.012
+    cut = runs["ptera, cores x 0.0333"]
+    g_ours, g_ptera, g_cut = runs["ours"]["cgamma"][0], runs["ptera"]["cgamma"][0], cut["cgamma"][0]
+    assert g_cut == pytest.approx(g_ours, rel=5e-3)
+    assert 0.02 < g_ptera / g_ours - 1 < 0.05
+    assert runs["ours"]["cl"][0] - cut["cl"][0] == pytest.approx(0.5 * g_ours, abs=2e-3)
+    # physics: the steady value of an independent horseshoe lattice, and a faster build-up than 2D Wagner
+    assert runs["ours"]["cl"][-1] == pytest.approx(s["horseshoe_cl"], rel=0.015)
+    f = s["fraction_of_final"]
+    assert f["ours"]["1"] > f["wagner 2D"]["1"] + 0.1 and f["ptera"]["1"] > f["wagner 2D"]["1"] + 0.1
+
+
+def test_impulsive_start_bad_input_refused_before_any_run():
+    spec = importlib.util.spec_from_file_location("peer_impulsive_start", SCRIPT.parent / "peer_impulsive_start.py")
+    imp = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(imp)
+    with pytest.raises(ValueError, match="spanwise_panels"):
+        imp.ptera_impulsive(4.0, 4, 0, 10.0)
+    with pytest.raises(ValueError, match="alpha_deg"):
+        imp.ours_impulsive(4.0, 4, 8, 10.0, alpha_deg=0.0)
+    with pytest.raises(ValueError, match="chords travelled"):
+        imp.ours_impulsive(4.0, 4, 8, 0.1)
