@@ -890,9 +890,13 @@ def mean_trailing_edge_offset(lattice: Lattice, kinematics, params: UVLM3DParame
 def prepare(model, params: UVLM3DParameters, setup) -> Prepared:
     """The lattice of the planform with the retained modes at its corners, the rotation and free
     stream at the output steps, the time-step check and M_a (rom.aero)."""
-    log.warning("uvlm3d is experimental (issue 9): its hover mean lift still moves by about 2 % per halving of "
-                "the time step (more once the wing meets its own wake), and it is not yet validated against a 3D "
-                "reference")
+    if params.wake_length is None and params.wake_viscosity == 0.0 and params.freestream_speed == 0.0:
+        log.warning("uvlm3d is experimental (issue 9): in hover its whole free wake turns chaotic once the wing "
+                    "meets the wake of its previous wingbeat, so the loads get rough and no periodic state exists; "
+                    "use --wake-length 36 (half a wingbeat at 72 steps) or --wake-viscosity 6e-5 (VALIDATION.md)")
+    else:
+        log.warning("uvlm3d is experimental (issue 9): validated against PteraSoftware in hover and after an "
+                    "impulsive start; see VALIDATION.md for its limits")
     nm = setup.structure.n_modes
     lattice = wing_lattice(model, params, nm)
     panels_per_step = check_time_step(lattice, setup.kinematics, params, setup.dt)
@@ -926,4 +930,4 @@ def from_config(config) -> UVLM3DParameters:
 
 MODEL = AeroModel("uvlm3d", UVLM3DParameters, 72, Lattice3DKernel, prepare, uvlm3d_step_load, no_stage_load,
                   from_config, "EXPERIMENTAL 3D unsteady ring-vortex lattice with a free wake (Katz & Plotkin 13.12; "
-                  "issue 9 open: not yet converged or validated in hover)")
+                  "issue 9 open; in hover use --wake-length 36, VALIDATION.md)")
