@@ -103,6 +103,22 @@ def coupled_periodic(fast: bool = False, wake_length: int = PERIODIC_WAKE_ROWS) 
     return rows
 
 
+def coupled_convergence(name: str = "flexible", lattices=((10, 5), (20, 10), (30, 15)), steps=(72, 144)) -> list[dict]:
+    """One coupled wing (half a wingbeat of wake, periodic) under refinement: the lattices at 72
+    steps per wingbeat, and the 20 x 10 lattice at each of ``steps``, its wake half a wingbeat long
+    at every step (36 rows at 72, 72 at 144)."""
+    model = wing(WINGS[name])
+    cases = [(nc, ns, 72) for nc, ns in lattices] + [(20, 10, n) for n in steps if n != 72]
+    rows = []
+    for nc, ns, n in cases:
+        params = UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns, wake_length=n // 2)
+        r = fly(model, Kinematics.harmonic(), params,
+                settings=FlightSettings(steps_per_wingbeat=n, tolerance=1e-5, max_wingbeats=40))
+        rows.append({**_coupled_row(name, f"uvlm3d {nc} x {ns}, {n} steps, {n // 2} wake rows", r),
+                     "chordwise": nc, "spanwise": ns, "steps": n})
+    return rows
+
+
 AGED_WAKE_VISCOSITY = 6e-5  #: ν_w [m²/s] of the aged-core flights (4 times the air's kinematic viscosity)
 
 
@@ -171,7 +187,8 @@ def coupled_wings(fast: bool = False) -> list[dict]:
 def main(fast: bool = False) -> dict:
     logging.getLogger("flapwing.rom.uvlm3d").setLevel(logging.ERROR)
     return {"hover": hover_sensitivity(fast), "wingbeats": wingbeat_means(steps=(72,) if fast else (72, 144, 288)),
-            "coupled": coupled_wings(fast) + coupled_periodic(fast) + coupled_aged(fast),
+            "coupled": coupled_wings(fast) + coupled_periodic(fast) + coupled_aged(fast)
+            + ([] if fast else coupled_convergence()),
             "realisations": realisations(n=2 if fast else 4) + realisations(n=2 if fast else 3,
                                                                              wake_viscosity=AGED_WAKE_VISCOSITY),
             "chaos": wake_chaos(wingbeats=3 if fast else 6)}
