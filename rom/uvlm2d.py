@@ -131,19 +131,6 @@ def _self_induced_sums(x, z, gam, n, rco2, su, sw):
         sw[k] += wk
 
 
-@njit(cache=True, error_model="numpy")
-def _normal_influence(cx, cz, tx, tz, n, vx, vz, out):
-    """out[:n] = the normal velocity at the control points (cx, cz)[:n], normals (-tz, tx), of a
-    unit vortex at (vx, vz) (plain Biot-Savart: :func:`_point_vortex` with no cut-off)."""
-    for i in range(n):
-        dx = cx[i] - vx
-        dz = cz[i] - vz
-        r2 = dx * dx + dz * dz
-        r2 = r2 if r2 > 0.0 else 0.0
-        f = 1.0 / (TWO_PI * r2)
-        out[i] = (f * dz) * (-tz[i]) + (-f * dx) * tx[i]
-
-
 @njit(cache=True)
 def _point_vortex(px, pz, vx, vz, rco2):
     """Velocity (u, w) at (px, pz) of a unit vortex at (vx, vz)."""
@@ -230,27 +217,30 @@ def plate_step(panel, frame, par, wake, n_wake, gammas, step, out):
     wz = wake[:, 1]
     wg = wake[:, 2]
 
-    # linear system: N_p non-penetration rows + Kelvin, built column by column (a = at.T)
-    at = np.empty((npan + 1, npan + 1))
+    # linear system: N_p non-penetration rows + Kelvin
+    a = np.zeros((npan + 1, npan + 1))
     rhs = np.zeros(npan + 1)
     vel = np.zeros(2)
     su = np.empty(max(npan, n_wake + 1))
     sw = np.empty(max(npan, n_wake + 1))
     _induced_sums((cx, cz, npan), (wx, wz, wg, n_wake), tiny2, (su, sw))
-    for j in range(npan + 1):
-        _normal_influence(cx, cz, tx, tz, npan, px[j] if j < npan else sx, pz[j] if j < npan else sz, at[j])
     for i in range(npan):
         nx, nz = -tz[i], tx[i]
+        for j in range(npan):
+            u, ww = _point_vortex(cx[i], cz[i], px[j], pz[j], 0.0)
+            a[i, j] = u * nx + ww * nz
+        u, ww = _point_vortex(cx[i], cz[i], sx, sz, 0.0)
+        a[i, npan] = u * nx + ww * nz
         vel[0] = -(v0x + w * cz[i]) - cvx[i] + su[i]
         vel[1] = -(v0z - w * cx[i]) - cvz[i] + sw[i]
         rhs[i] = -(vel[0] * nx + vel[1] * nz)
     total_prev = 0.0
     for j in range(npan):
-        at[j, npan] = 1.0
+        a[npan, j] = 1.0
         total_prev += gamma_prev[j]
-    at[npan, npan] = 1.0
+    a[npan, npan] = 1.0
     rhs[npan] = total_prev
-    sol = np.linalg.solve(at.T, rhs)
+    sol = np.linalg.solve(a, rhs)
     shed = sol[npan]
 
     # pressure (Eq. 27) and panel forces
