@@ -18,12 +18,12 @@ Angles in radians, times in seconds. Arrays: time axis first, components last, (
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 from typing import Protocol, Union
 
 import numpy as np
 
+from .memo import per_arguments
 
 #: The paper's Table I kinematics: 10 Hz, roll 60° and pitch 45° at 90° phase, no yaw (degrees, Hz).
 TABLE_I = {
@@ -237,7 +237,7 @@ class Kinematics:
         return rotation_matrix(ang[:, 0], ang[:, 1], ang[:, 2])
 
 
-@functools.lru_cache(maxsize=32)
+@per_arguments(maxsize=32)
 def _period_samples(kinematics: Kinematics, n: int, step: float) -> KinematicState:
     state = kinematics.evaluate(np.arange(n) * step)
     for a in (state.angles, state.angular_velocity, state.angular_acceleration):
@@ -250,22 +250,16 @@ def period_samples(kinematics: Kinematics, n: int, step: float) -> KinematicStat
     (kinematics, n, step) asked: the flights of a sweep that share kinematics (every Fig. 12 case)
     evaluate them once per process. Kinematics of signals that cannot be hashed are evaluated
     each time."""
-    try:
-        return _period_samples(kinematics, int(n), float(step))
-    except TypeError:  # a signal type without a hash
-        return kinematics.evaluate(np.arange(n) * step)
+    return _period_samples(kinematics, int(n), float(step))
 
 
 def period_rotation(kinematics: Kinematics, n: int, step: float) -> np.ndarray:
     """(n, 3, 3) R = Rx(α) Ry(β) Rz(γ) at the samples of :func:`period_samples` (the same angles),
     read-only and remembered alike."""
-    try:
-        return _period_rotation(kinematics, int(n), float(step))
-    except TypeError:  # a signal type without a hash
-        return rotation_matrix(*period_samples(kinematics, n, step).angles.T)
+    return _period_rotation(kinematics, int(n), float(step))
 
 
-@functools.lru_cache(maxsize=32)
+@per_arguments(maxsize=32)
 def _period_rotation(kinematics: Kinematics, n: int, step: float) -> np.ndarray:
     rot = rotation_matrix(*_period_samples(kinematics, n, step).angles.T)
     rot.setflags(write=False)

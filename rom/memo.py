@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import weakref
 from typing import Callable
 
@@ -15,3 +16,22 @@ def per_mesh(mesh, key, compute: Callable):
     if key not in held:
         held[key] = compute(mesh)
     return held[key]
+
+
+def per_arguments(maxsize: int):
+    """A decorator: ``functools.lru_cache(maxsize)`` for arguments that can be hashed, and a plain
+    call (nothing remembered) for those that cannot (kinematics of a signal type without a hash).
+    The caller must not modify what it returns."""
+    def decorate(compute: Callable) -> Callable:
+        cached = functools.lru_cache(maxsize=maxsize)(compute)
+
+        @functools.wraps(compute)
+        def call(*args):
+            try:
+                return cached(*args)
+            except TypeError:  # an argument without a hash
+                return compute(*args)
+
+        call.cache_clear = cached.cache_clear
+        return call
+    return decorate

@@ -19,10 +19,11 @@ every half RK4 sub-step, histories, the model's state) so a run can be refused b
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
+
+from .memo import per_arguments
 
 SAMPLES_PER_HARMONIC = 6  #: output steps per period of the highest significant harmonic of Ω
 MIN_STEPS = 24  #: the fewest output steps per wingbeat for any kinematics
@@ -41,17 +42,10 @@ def highest_harmonic(kinematics) -> int:
     return int(np.nonzero(amp > HARMONIC_THRESHOLD * amp.max())[0].max()) + 1
 
 
+@per_arguments(maxsize=16)
 def minimum_steps(kinematics) -> int:
     """The fewest output steps per wingbeat for these kinematics: max(24, 6 H) (remembered for the
     last few kinematics, as :func:`rom.kinematics.period_samples`: every case of a sweep asks)."""
-    try:
-        return _minimum_steps(kinematics)
-    except TypeError:  # a signal type without a hash
-        return max(MIN_STEPS, SAMPLES_PER_HARMONIC * highest_harmonic(kinematics))
-
-
-@functools.lru_cache(maxsize=16)
-def _minimum_steps(kinematics) -> int:
     return max(MIN_STEPS, SAMPLES_PER_HARMONIC * highest_harmonic(kinematics))
 
 
