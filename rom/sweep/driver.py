@@ -106,7 +106,8 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
                                        or animate_frames < 1):
         raise ValueError(f"animate_frames must be a positive integer, got {animate_frames!r}")
     cases = expand(spec, max_cases=max_cases)
-    if scheduler is None and (workers or os.cpu_count() or 1) > 1:
+    workers = workers or os.cpu_count() or 1
+    if scheduler is None and workers > 1:
         start_server()  # the pool's fork server: its imports overlap this process's set-up
     folder = Path(folder)
     animate = None if animate_frames is None else (str((folder / "animations").absolute()), animate_frames)
@@ -122,7 +123,6 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
             todo = [c for c, i in zip(cases, ids) if i not in done]
             log.info("%d cases, %d already done, %d to run", len(cases), len(done), len(todo))
             if todo:
-                workers = workers or os.cpu_count() or 1
                 models = _base_models(folder, todo, workers=workers)
                 # the first case of each wing with several cases runs here: it samples the mode shapes
                 # at the blade and panel points once, and the workers receive those samples with the
