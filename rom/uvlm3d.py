@@ -106,6 +106,18 @@ steps) they converge to one, and aged wake cores (``wake_viscosity``) make the w
 smooth again (VALIDATION.md; a per-step M_a from the current lattice, or a strongly coupled step,
 measured no better).
 
+**Precision and speed.** The sums are direct, over unique segments (shared ring edges counted
+once), parallel over the targets and vectorised over the segments. The wake's convection
+velocities and the velocities that the wake, but for its newest line, induces on the wing are
+summed in single precision with reciprocal square roots (:data:`induced_velocity32`): every such
+segment has at least the wake's core, so position rounding (3e-9 m) moves a velocity by about 1e-6
+of itself. On the wing this leaves a non-penetration residual of about 3e-8 of the wing's speed
+(``tests/test_lattice_vtk.py``) and moved a periodic coupled flight's forces by 2.5e-7; in the
+chaotic whole hovering wake it is one more perturbation that the wake amplifies (VALIDATION.md).
+A treecode was tried for the far wake and dropped: after a wingbeat of hover the wake's segments
+are 3-10 cm long (the wing's span is 5 cm), so no cluster of them is small against its distance
+(BENCHMARKS.md).
+
 Arrays: components last; lattice axes (chordwise i, spanwise j), wake axes (age k, spanwise j).
 """
 
@@ -277,9 +289,29 @@ def wing_lattice(model, params: UVLM3DParameters, n_modes: int) -> Lattice:
 
 
 # --------------------------------------------------------------------------- compiled kernels
+@njit(inline="always", fastmath=True)
+def _factor_divide(a1, a2, s1, s2, c2, c4, tiny, one):
+    """The segment's Biot-Savart factor (a1/|r1| - a2/|r2|) / sqrt(|r1×r2|⁴ + c4), a = r0·r, s = |r|²,
+    with 3 square roots and one division (double precision: no fast reciprocal root); tiny, one of
+    the kernel's precision."""
+    n1 = np.sqrt(s1 + tiny)
+    n2 = np.sqrt(s2 + tiny)
+    return (a1 * n2 - a2 * n1) / (n1 * n2 * np.sqrt(c2 * c2 + c4))
+
+
+@njit(inline="always", fastmath=True)
+def _factor_reciprocal_root(a1, a2, s1, s2, c2, c4, tiny, one):
+    """The same factor from three reciprocal square roots, which LLVM lowers to the single-precision
+    estimate and one Newton step (about 22 correct bits): 1.6 times the throughput of the division
+    form in single precision, slower in double (where there is no estimate instruction)."""
+    return (a1 * (one / np.sqrt(s1 + tiny)) - a2 * (one / np.sqrt(s2 + tiny))) * (one / np.sqrt(c2 * c2 + c4))
+
+
 def _make_induced(dtype):
     tiny = dtype(TINY)
+    one = dtype(1.0)
     scale = dtype(1.0 / FOUR_PI)
+    factor = _factor_reciprocal_root if dtype == np.float32 else _factor_divide
 
     def induced(targets, seg, n_seg, out):
         ax, ay, az, bx, by, bz, gam, c4 = seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], seg[6], seg[7]
@@ -296,12 +328,10 @@ def _make_induced(dtype):
                 cy = r1z * r2x - r1x * r2z
                 cz = r1x * r2y - r1y * r2x
                 c2 = cx * cx + cy * cy + cz * cz
-                n1 = np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z + tiny)
-                n2 = np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z + tiny)
                 r0x, r0y, r0z = bx[k] - ax[k], by[k] - ay[k], bz[k] - az[k]
-                # r0·(r1/|r1| - r2/|r2|) / sqrt(|r1×r2|⁴ + c4) with one division
-                d = (r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1
-                f = gam[k] * d / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]))
+                f = gam[k] * factor(r0x * r1x + r0y * r1y + r0z * r1z, r0x * r2x + r0y * r2y + r0z * r2z,
+                                    r1x * r1x + r1y * r1y + r1z * r1z, r2x * r2x + r2y * r2y + r2z * r2z,
+                                    c2, c4[k], tiny, one)
                 u += f * cx
                 v += f * cy
                 w += f * cz
@@ -314,11 +344,15 @@ def _make_induced(dtype):
 #: induced_velocity(targets (n, 3), seg (8, n_max), n_seg, out (n, 3)): add the velocity induced at
 #: ``targets`` by segments seg[:, :n_seg] to ``out``. seg rows: a_x, a_y, a_z, b_x, b_y, b_z [m],
 #: Γ [m²/s], (r_c |b - a|)⁴ [m⁸]; Vatistas n = 2 Biot-Savart (module docstring). Parallel over
-#: targets, SIMD over segments. Double precision (on-wing velocities: system and loads).
+#: targets, SIMD over segments. Double precision: on the wing, the bound segments' and the wake's
+#: newest line's velocities (system and loads; the newest line lies on the trailing-edge ring line
+#: and must cancel the bound trailing segments there).
 induced_velocity = njit(cache=True, fastmath=True, parallel=True)(_make_induced(np.float64))
-#: The same in single precision, for the wake's convection velocities (the bulk of the work, N_w²):
-#: four times the double-precision throughput (SIMD width and sqrt/div rates); relative error of a
-#: velocity about 1e-6 (positions within 3e-9 m of 0.05 m), far below the Euler step's O(dt) error.
+#: The same in single precision with reciprocal roots (:func:`_factor_reciprocal_root`), for the
+#: wake's convection velocities and the velocities the wake (but its newest line) induces on the wing
+#: (the bulk of the work, N_w²): 2.4 times the double-precision throughput on this machine (16.6
+#: against 6.9 ms for 2 376 corners x 4 955 segments); relative error of a velocity about 1e-6
+#: (positions within 3e-9 m of 0.05 m, and every segment but the newest line has the wake's core).
 induced_velocity32 = njit(cache=True, fastmath=True, parallel=True)(_make_induced(np.float32))
 #: Serial variants for small interaction counts: a parallel region costs thread start-up and
 #: synchronisation (milliseconds when the cores are shared), more than a few 10⁵ interactions.
@@ -345,13 +379,18 @@ def velocities32(targets, seg, n_seg, out):
         induced_velocity32_serial(targets, seg, n_seg, out)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, parallel=True)
 def normal_influence(targets, normals, seg, n_seg, out):
-    """out[p, k] = n_p · (velocity at targets[p] of segment k at unit strength), (n, n_seg)."""
+    """out[p, k] = n_p · (velocity at targets[p] of segment k at unit strength), (n, n_seg).
+
+    A parallel loop over the targets: numba's outlined parallel body is the form whose inner loop
+    over the segments LLVM vectorises (the same loop written serially stores through arrays it cannot
+    prove distinct and ran 7 times slower: 1.1 against 0.16 ms for the 20 x 10 lattice)."""
     ax, ay, az, bx, by, bz, c4 = seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], seg[7]
-    for p in range(targets.shape[0]):
+    for p in prange(targets.shape[0]):
         px, py, pz = targets[p, 0], targets[p, 1], targets[p, 2]
         nx, ny, nz = normals[p, 0], normals[p, 1], normals[p, 2]
+        row = out[p]
         for k in range(n_seg):
             r1x, r1y, r1z = px - ax[k], py - ay[k], pz - az[k]
             r2x, r2y, r2z = px - bx[k], py - by[k], pz - bz[k]
@@ -362,8 +401,8 @@ def normal_influence(targets, normals, seg, n_seg, out):
             n1 = np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z + TINY)
             n2 = np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z + TINY)
             r0x, r0y, r0z = bx[k] - ax[k], by[k] - ay[k], bz[k] - az[k]
-            d = (r0x * r1x + r0y * r1y + r0z * r1z) / n1 - (r0x * r2x + r0y * r2y + r0z * r2z) / n2
-            out[p, k] = d / np.sqrt(c2 * c2 + c4[k]) * (cx * nx + cy * ny + cz * nz) / FOUR_PI
+            d = (r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1
+            row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]) * FOUR_PI)
 
 
 @njit(cache=True)
@@ -470,7 +509,7 @@ def deformed_lattice(corners, q, dq):
     return pos, vel, col, vcol, nrm, area
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def ring_matrix(col, nrm, ring, rc):
     """The influence matrix A (nc ns, nc ns): normal velocity at collocation point (i, j) of ring
     (k, l) at unit strength, from the unique bound segments (ring = S_kl - S_k+1,l + C_k,l+1 - C_kl)."""
@@ -487,7 +526,7 @@ def ring_matrix(col, nrm, ring, rc):
     normal_influence(t, nn, seg, nseg, infl)
     a = np.empty((npan, npan))
     c0 = (nc + 1) * ns
-    for p in range(npan):
+    for p in prange(npan):
         for k in range(nc):
             for l in range(ns):
                 a[p, k * ns + l] = (infl[p, k * ns + l] - infl[p, (k + 1) * ns + l]
@@ -573,19 +612,52 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
         if g.core_growth > 0.0:
             age_cores(seg, nw, ns, rc, g.core_growth)
 
-    # 1. non-penetration: A Γ = -(u_kin + v_wake) · n
-    tcol = col.reshape(npan, 3)
-    vw = np.zeros((npan, 3))
+    # wing targets: the collocation points, then the load points (midpoints of the bound segments of
+    # rows 0..nc-1: spanwise (i, j) first, then chordwise (j, i), the order of grid_segments)
+    n_load = forces.shape[0]
+    n_span = nc * ns
+    n_wing = npan + n_load
+    wing = np.empty((n_wing, 3))
+    for i in range(nc):
+        for j in range(ns):
+            for c in range(3):
+                wing[i * ns + j, c] = col[i, j, c]
+    for i in range(nc):
+        for j in range(ns):
+            for c in range(3):
+                wing[npan + i * ns + j, c] = 0.5 * (ring[i, j, c] + ring[i, j + 1, c])
+    for j in range(ns + 1):
+        for i in range(nc):
+            for c in range(3):
+                wing[npan + n_span + j * nc + i, c] = 0.5 * (ring[i, j, c] + ring[i + 1, j, c])
+    # the wake's velocities on the wing: its newest line (the bound core, on the trailing-edge ring
+    # line, where it must cancel the bound trailing segments) in double precision, the rest of the
+    # wake (every segment with at least the wake's core) in single precision; the same single-precision
+    # copy of the wake's segments serves the wake's convection below (with the bound block appended)
+    n_all = n_wseg + n_bseg
+    n_far = n_wseg - ns if nw > 0 else 0
+    s32 = np.empty((8, n_all), np.float32)
+    for k in range(n_far):
+        for r in range(8):
+            s32[r, k] = seg[r, ns + k]
+    vwing = np.zeros((n_wing, 3))
     if nw > 0:
-        velocities(tcol, seg, n_wseg, vw)
+        velocities(wing, seg, ns, vwing)
+        v32 = np.zeros((n_wing, 3), np.float32)
+        velocities32(wing.astype(np.float32), s32, n_far, v32)
+        for p in range(n_wing):
+            for c in range(3):
+                vwing[p, c] += v32[p, c]
+
+    # 1. non-penetration: A Γ = -(u_kin + v_wake) · n
     rhs = np.empty(npan)
     for i in range(nc):
         for j in range(ns):
             p = i * ns + j
             x, y, z = col[i, j, 0], col[i, j, 1], col[i, j, 2]
-            ux = vinf[0] - (o1 * z - o2 * y) + vw[p, 0]
-            uy = vinf[1] - (o2 * x - o0 * z) + vw[p, 1]
-            uz = vinf[2] - (o0 * y - o1 * x) - vcol[i, j] + vw[p, 2]
+            ux = vinf[0] - (o1 * z - o2 * y) + vwing[p, 0]
+            uy = vinf[1] - (o2 * x - o0 * z) + vwing[p, 1]
+            uz = vinf[2] - (o0 * y - o1 * x) - vcol[i, j] + vwing[p, 2]
             rhs[p] = -(ux * nrm[i, j, 0] + uy * nrm[i, j, 1] + uz * nrm[i, j, 2])
     a = ring_matrix(col, nrm, ring, rc_bound)
     sol = np.linalg.solve(a, rhs)
@@ -595,35 +667,35 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
             gam[i, j] = sol[i * ns + j]
     grid_segments(ring, gam, nc, seg, n_wseg, rc_bound, rc_bound)
 
-    # 2. velocities at the bound load points (segment midpoints) and the wake corners
-    n_load = forces.shape[0]
-    n_span = nc * ns
+    # 2. velocities at the load points (the wake's from above plus the bound segments') and at the
+    # wake corners (single precision, every segment)
     n_wp = (nw + 1) * (ns + 1) if free_wake else 0
     targets = np.empty((n_load + n_wp, 3))
-    for m in range(n_span):  # spanwise segments of rows 0..nc-1 come first in the bound block
-        k = n_wseg + m
+    for m in range(n_load):
         for c in range(3):
-            targets[m, c] = 0.5 * (seg[c, k] + seg[3 + c, k])
-    c0 = n_wseg + (nc + 1) * ns
-    for m in range(n_load - n_span):
-        for c in range(3):
-            targets[n_span + m, c] = 0.5 * (seg[c, c0 + m] + seg[3 + c, c0 + m])
+            targets[m, c] = wing[npan + m, c]
     for k in range(n_wp):
         kk, j = k // (ns + 1), k % (ns + 1)
         for c in range(3):
             targets[n_load + k, c] = wk[kk, j, c]
-    n_all = n_wseg + n_bseg
     vt = np.zeros((n_load + n_wp, 3))
-    velocities(targets[:n_load], seg, n_all, vt[:n_load])
-    if n_wp > 0:  # the wake's convection velocities in single precision (induced_velocity32)
-        vt32 = np.zeros((n_wp, 3), np.float32)
+    for m in range(n_load):
+        for c in range(3):
+            vt[m, c] = vwing[npan + m, c]
+    bound = np.ascontiguousarray(seg[:, n_wseg:n_all])
+    velocities(targets[:n_load], bound, n_bseg, vt[:n_load])
+    c0 = n_wseg + (nc + 1) * ns
+    if n_wp > 0:
         # every segment with the wake's core: the bound segments' small core would kick a wake corner
         # passing within a core of one by millimetres in a step (hover, stroke reversal)
-        s32 = seg[:, :n_all].astype(np.float32)
         rc4 = rc ** 4
-        for k in range(n_all):
-            l2 = (seg[3, k] - seg[0, k]) ** 2 + (seg[4, k] - seg[1, k]) ** 2 + (seg[5, k] - seg[2, k]) ** 2
-            s32[7, k] = max(rc4 * l2 * l2, seg[7, k]) if k < n_wseg else rc4 * l2 * l2  # aged wake cores
+        for k in range(n_far, n_all):
+            kk = k - n_far if k < n_wseg else k  # the newest line, then the bound block
+            for r in range(7):
+                s32[r, k] = seg[r, kk]
+            l2 = (seg[3, kk] - seg[0, kk]) ** 2 + (seg[4, kk] - seg[1, kk]) ** 2 + (seg[5, kk] - seg[2, kk]) ** 2
+            s32[7, k] = rc4 * l2 * l2
+        vt32 = np.zeros((n_wp, 3), np.float32)
         velocities32(targets[n_load:].astype(np.float32), s32, n_all, vt32)
         for p in range(n_wp):
             for c in range(3):

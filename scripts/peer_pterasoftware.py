@@ -156,10 +156,10 @@ def panel_corner_grid(panels) -> np.ndarray:
 
 
 def our_case(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2,
-             velocity_lag: float = 0.0) -> tuple:
+             velocity_lag: float = 0.0, wake_length: int | None = None) -> tuple:
     """Our side of the case: n steps, dt [s], t (n,) [s], R (n, 3, 3) wing -> inertial, Ω (n, 3) [rad/s]
     (wing frame, at t - velocity_lag dt), the rigid flat lattice, UVLM3DParameters (free stream
-    ``speed`` [m/s] along +X)."""
+    ``speed`` [m/s] along +X, wake rows kept ``wake_length``, None: all)."""
     _check_case(nc, ns, steps, wingbeats, speed)
     n = steps * wingbeats
     dt = 1.0 / (steps * FREQUENCY_HZ)
@@ -170,20 +170,22 @@ def our_case(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_ra
     y = np.linspace(0.0, SPAN, ns + 1)
     lattice = planform_lattice(y, np.zeros_like(y), np.full_like(y, CHORD), nc)
     params = UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns, core_radius=core_radius,
-                              freestream_speed=speed, freestream_direction=FREESTREAM_DIRECTION)
+                              freestream_speed=speed, freestream_direction=FREESTREAM_DIRECTION,
+                              wake_length=wake_length)
     return n, dt, t, rot, omega, lattice, params
 
 
 def ours_hover(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2,
-               velocity_lag: float = 0.0, bound_core: float | None = None) -> dict:
+               velocity_lag: float = 0.0, bound_core: float | None = None, wake_length: int | None = None) -> dict:
     """Fly the case in rom/uvlm3d.py on the exactly rigid, flat lattice (``simulate_wing``), free stream
     ``speed`` [m/s] along +X. ``velocity_lag`` (fraction of a step) evaluates Ω at t - lag dt (a
     diagnostic: PteraSoftware's kinematic velocity is the backward difference of the panel positions,
     i.e. taken half a step back). ``bound_core`` (a diagnostic, fraction of the mean chord) replaces
     rom.uvlm3d.BOUND_CORE for this run (PteraSoftware's bound rings have a core of 0.03 mean chords,
-    :data:`PTERA_BOUND_CORE`). Returns time, force_inertial, force_wing (n, 3) [N], corners (n, nc +
+    :data:`PTERA_BOUND_CORE`). ``wake_length``: wake rows kept (None: all). Returns time, force_inertial, force_wing (n, 3) [N], corners (n, nc +
     1, ns + 1, 3) [m] (inertial), run_s [s] (after a warm-up call that loads the compiled kernels)."""
-    n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius, velocity_lag)
+    n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius, velocity_lag,
+                                                     wake_length)
     warm = min(n, steps)  # warm-up, long enough to reach the parallel kernels: load or compile them untimed
     simulate_wing(lattice, dt, warm, rot[:warm], omega=omega[:warm], params=params)
     from flapwing.rom import uvlm3d
@@ -352,20 +354,34 @@ def main(out: str | Path | None = None, nc: int = 20, ns: int = 10, steps: int =
 
 
 def timing(nc: int = 20, ns: int = 10, steps: int = 72, wingbeats: int = 3, fraction: float = 1e-2,
-           repeat: int = 3) -> dict:
+           repeat: int = 3, wake_length: int | None = None) -> dict:
     """Wall time per wingbeat [s] of both codes in one process, one after the other: PteraSoftware's
-    ``solver.run`` once (after a small warm-up case), ours (``simulate_wing``) the best of ``repeat``;
-    with the load average before and after (other work on the machine slows both)."""
+    ``solver.run`` once (after a small warm-up case), ours (``simulate_wing``) the best of ``repeat``
+    with the whole wake and, if ``wake_length`` is given, with that many wake rows kept (then also
+    the mean lift of both of ours over the run and its change); with the load average before and
+    after (other work on the machine slows both)."""
     import os
 
     load0 = os.getloadavg()
     ptera_hover(2, 2, 8, 1, fraction * TIP_SPEED)
     p = ptera_hover(nc, ns, steps, wingbeats, fraction * TIP_SPEED)
-    ours = min(ours_hover(nc, ns, steps, wingbeats, fraction * TIP_SPEED)["run_s"] for _ in range(repeat))
-    return {"ptera_s_per_wingbeat": p["run_s"] / wingbeats, "ptera_setup_s_per_wingbeat": p["setup_s"] / wingbeats,
-            "ours_s_per_wingbeat": ours / wingbeats, "speed_ratio": p["run_s"] / ours,
-            "numba_threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count())),
-            "load_average_before": load0[0], "load_average_after": os.getloadavg()[0]}
+    runs = [ours_hover(nc, ns, steps, wingbeats, fraction * TIP_SPEED) for _ in range(repeat)]
+    ours = min(r["run_s"] for r in runs)
+    res = {"ptera_s_per_wingbeat": p["run_s"] / wingbeats, "ptera_setup_s_per_wingbeat": p["setup_s"] / wingbeats,
+           "ours_s_per_wingbeat": ours / wingbeats, "speed_ratio": p["run_s"] / ours,
+           "numba_threads": int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count())),
+           "load_average_before": load0[0]}
+    if wake_length is not None:
+        cut = [ours_hover(nc, ns, steps, wingbeats, fraction * TIP_SPEED, wake_length=wake_length)
+               for _ in range(repeat)]
+        lift = [float(-r["force_inertial"][:, 0].mean()) for r in (runs[0], cut[0])]
+        res.update({"wake_length": wake_length, "ours_truncated_s_per_wingbeat": min(r["run_s"] for r in cut) / wingbeats,
+                    "speed_ratio_truncated": p["run_s"] / min(r["run_s"] for r in cut),
+                    "mean_lift_whole_wake_n": lift[0], "mean_lift_truncated_n": lift[1],
+                    "mean_lift_change": lift[1] / lift[0] - 1.0,
+                    "ptera_mean_lift_n": float(-p["force_inertial"][:, 0].mean())})
+    res["load_average_after"] = os.getloadavg()[0]
+    return res
 
 
 def write_outputs(out: Path, runs: dict, result: dict, steps: int) -> None:
@@ -457,9 +473,11 @@ if __name__ == "__main__":
     ap.add_argument("--wingbeats", type=int, default=3)
     ap.add_argument("--timing", action="store_true", help="only the wall time per wingbeat of both codes "
                     "(20 x 10, 72 steps, free stream 1e-2 of the tip speed), JSON to OUT/timing.json")
+    ap.add_argument("--wake-length", type=int, default=None,
+                    help="with --timing: also time ours with this many wake rows kept, and its mean lift change")
     a = ap.parse_args()
     if a.timing:
-        res = timing(wingbeats=a.wingbeats)
+        res = timing(wingbeats=a.wingbeats, wake_length=a.wake_length)
         Path(a.out).mkdir(parents=True, exist_ok=True)
         (Path(a.out) / "timing.json").write_text(json.dumps(res, indent=2))
         print(json.dumps(res, indent=2))

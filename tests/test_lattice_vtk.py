@@ -218,7 +218,9 @@ def test_bad_input_is_refused_in_one_line(flexible, flight, tmp_path):
 def test_the_written_lattice_satisfies_non_penetration(flexible, flight, series):
     """The file's bound and wake rings are the system the flight solved at that step: the velocity
     they induce (Biot-Savart from the written corners and strengths, wing frame) plus the wing's own
-    -Ω × r - Ẇ e_z has no normal component at the collocation points (1e-9 of the wing's speed)."""
+    -Ω × r - Ẇ e_z has no normal component at the collocation points: 1e-6 of the wing's speed
+    (measured 3e-8; the flight sums the wake's velocities on the wing, but for its newest line, in
+    single precision, and this check in double: 4e-14 when the flight summed them in double)."""
     from flapwing.rom import uvlm3d
 
     out, _ = series
@@ -245,7 +247,7 @@ def test_the_written_lattice_satisfies_non_penetration(flexible, flight, series)
         uvlm3d.induced_velocity_serial(targets, seg, n, v)
         u = v - np.cross(flight.omega_wing[k], targets) - np.outer(vcol.ravel(), [0.0, 0.0, 1.0])
         speed = np.linalg.norm(np.cross(flight.omega_wing[k], targets), axis=1).max()
-        assert np.abs(np.einsum("pc,pc->p", u, nrm.reshape(-1, 3))).max() < 1e-9 * speed
+        assert np.abs(np.einsum("pc,pc->p", u, nrm.reshape(-1, 3))).max() < 1e-6 * speed
         assert np.abs(np.einsum("pc,pc->p", v, nrm.reshape(-1, 3))).max() > 0.1 * speed  # the rings do work
 
 

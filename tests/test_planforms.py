@@ -32,10 +32,13 @@ def test_ellington_area_span_aspect_ratio_r2(aspect_ratio, r2):
 
 
 def test_ellington_is_the_shipped_construction():
-    """The family with the hawkmoth's parameters gives the shipped outline, bit for bit."""
+    """The family with the hawkmoth's parameters gives the shipped outline: bit for bit on the
+    machine that wrote it, within 1e-15 m elsewhere (the last bits of the root finder and the math
+    library: 6e-17 m on an AMD EPYC against the file written on an Intel Xeon)."""
     shipped = read_outline(meshes.outline_path("hawkmoth"))
     o = ellington(48.5e-3, 2.65, 0.51)
-    assert np.array_equal(o.points, shipped.points)
+    assert o.points.shape == shipped.points.shape
+    assert np.abs(o.points - shipped.points).max() <= 1e-15
     assert np.array_equal(o.leading_edge, shipped.leading_edge)
 
 

@@ -136,6 +136,28 @@ def wagner(s):
     return 1.0 - 0.165 * np.exp(-0.0455 * s) - 0.335 * np.exp(-0.3 * s)
 
 
+def test_impulsive_start_follows_katz_and_plotkins_program_16():
+    """Katz & Plotkin's own 3D example (Low-Speed Aerodynamics, 2nd ed., Program 16, the unsteady
+    rectangular lifting surface, run with its printed inputs: AR 8, α = 5°, 4 x 13 panels per half,
+    U dt = c/16, 10 chords; its printed C_L, scripts/kp_impulsive_start.py): ours on the same lattice
+    (whole span, prescribed wake) follows its build-up within 1 % from one chord of travel on (measured
+    0.52 % at s = 0.94, then 0.33 % at most), and the first step's added-mass spike within 2 %
+    (measured -0.85 %). The steps in between (s = 0.12-0.9) are up to 8 % apart: Program 16 sheds at
+    0.3 of the step's travel, ours at 0.25, and differentiates the potential at first order."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "kp_impulsive_start.py"
+    spec = importlib.util.spec_from_file_location("kp_impulsive_start", path)
+    kp = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(kp)
+    res = kp.compare(kp.ours(free_wake=False))
+    assert abs(res[1][2]) < 0.02
+    late = [d for k, (_, _, d) in res.items() if k >= 16]
+    assert len(late) == 10 and max(abs(d) for d in late) < 0.01
+    assert res[160][0] == pytest.approx(0.4034, rel=0.01)  # C_L after 10 chords, still rising
+
+
 def test_impulsive_start_mid_span_follows_wagner():
     """AR 40 flat rectangle, α = 2°, step a quarter chord: the mid-span section's normal force per
     unit span against Wagner (2π α φ(s) per unit q c) within 3 % from one chord travelled and 1 %
@@ -234,6 +256,76 @@ def test_kelvin_circulation_about_a_section_and_about_section_plus_wake():
 @pytest.fixture(scope="module")
 def flexible():
     return modal.plate_modes(MESH, modal.PlateMaterial(7.3e7, 235.5, 0.17e-3), 2)
+
+
+def _plain_segment_velocity(points, a, b, rc):
+    """Velocity (n, 3) at points (n, 3) of one straight segment a -> b at unit strength, Vatistas
+    n = 2 core rc [m] (the module docstring's formula), plain numpy: the slow reference."""
+    r1, r2, r0 = points - a, points - b, b - a
+    c = np.cross(r1, r2)
+    d = r1 @ r0 / np.linalg.norm(r1, axis=1) - r2 @ r0 / np.linalg.norm(r2, axis=1)
+    c2 = (c * c).sum(1)
+    return c * (d / np.sqrt(c2 * c2 + (rc * np.linalg.norm(r0)) ** 4) / (4 * np.pi))[:, None]
+
+
+def _core_radius(seg, k):
+    """The core radius [m] of segment k of a segment array (its row 7 is (r_c |b - a|)⁴)."""
+    return seg[7, k] ** 0.25 / np.linalg.norm(seg[3:6, k] - seg[:3, k])
+
+
+def test_influence_matrix_is_the_normal_velocity_of_whole_unit_rings(flexible):
+    """ring_matrix (unique segments, parallel compiled kernel) against a slow reference that walks
+    each ring's own four legs with plain numpy, on the deformed lattice of the flexible wing (q ≠ 0,
+    so every normal and collocation point is tilted) with the trailing-edge ring line moved aft."""
+    nc, ns = 5, 4
+    lat = uvlm3d.wing_lattice(flexible, UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns), 2)
+    q = np.array([3e-4, -2e-4]) / np.abs(lat.corners[0, :, :, 2:]).max()  # tip deflection of a few mm
+    pos, _, col, _, nrm, _ = uvlm3d.deformed_lattice(lat.corners, q, np.zeros(2))
+    ring = pos[1].copy()
+    ring[nc] += [1.5e-3, 0.0, 0.5e-3]
+    rc = uvlm3d.BOUND_CORE * lat.mean_chord
+    a = uvlm3d.ring_matrix(col, nrm, ring, rc)
+    pts, normals = col.reshape(-1, 3), nrm.reshape(-1, 3)
+    ref = np.zeros_like(a)
+    for k in range(nc):
+        for m in range(ns):
+            corners = [ring[k, m], ring[k, m + 1], ring[k + 1, m + 1], ring[k + 1, m]]
+            v = sum(_plain_segment_velocity(pts, corners[e], corners[(e + 1) % 4], rc) for e in range(4))
+            ref[:, k * ns + m] = (v * normals).sum(1)
+    assert a == pytest.approx(ref, rel=1e-10, abs=1e-12 * np.abs(ref).max())
+    assert np.abs(np.diag(a)).min() > 0.5 * np.abs(a).max()  # the own ring dominates its collocation point
+
+
+def test_single_precision_kernel_matches_double_on_a_hover_wake():
+    """The wake's velocities (its convection, and on the wing but for its newest line) are summed in
+    single precision with reciprocal square roots (``induced_velocity32``). On the wake of the rigid
+    paper wing after half a wingbeat of hover (10 x 5 panels) it agrees with the double-precision
+    kernel within 1e-5 of the largest velocity at the wake's corners and at points on the wing, and
+    with the plain-numpy reference."""
+    lat = planform_lattice(np.linspace(0.0, 0.05, 6), np.zeros(6), np.full(6, 0.02), 10)
+    p = UVLM3DParameters(chordwise_panels=10, spanwise_panels=5)
+    n, dt = 36, PAPER.period / 72
+    t = np.arange(n) * dt
+    h = simulate_wing(lat, dt, n, rotation=PAPER.rotation(t), omega=PAPER.evaluate(t).angular_velocity, params=p)
+    st = h.state
+    n_seg, nw = int(st.count[2]), n - 1
+    n_wseg = (nw + 1) * 5 + nw * 6
+    seg = np.ascontiguousarray(st.seg[:, 5:n_wseg])  # the wake without its newest line: the wake's core
+    rng = np.random.default_rng(3)
+    wake_corners = seg[:3].T
+    on_wing = np.column_stack([rng.uniform(0, 0.02, 50), rng.uniform(0, 0.05, 50), np.zeros(50)])
+    for targets in (np.ascontiguousarray(wake_corners), on_wing):
+        v64 = np.zeros_like(targets)
+        uvlm3d.induced_velocity(targets, seg, seg.shape[1], v64)
+        v32 = np.zeros(targets.shape, np.float32)
+        uvlm3d.induced_velocity32(targets.astype(np.float32), seg.astype(np.float32), seg.shape[1], v32)
+        assert np.abs(v32 - v64).max() < 1e-5 * np.abs(v64).max()
+        assert np.abs(v64).max() > 0.1  # [m/s]: the wake induces a real velocity here
+    ref = sum(g * _plain_segment_velocity(on_wing, seg[:3, k], seg[3:6, k], _core_radius(seg, k))
+              for k, g in enumerate(seg[6]))
+    v64 = np.zeros_like(on_wing)
+    uvlm3d.induced_velocity(on_wing, seg, seg.shape[1], v64)
+    assert v64 == pytest.approx(ref, rel=1e-9, abs=1e-12 * np.abs(ref).max())
 
 
 def test_added_mass_is_the_linearised_lattice_step(flexible):
@@ -432,7 +524,11 @@ def test_hover_force_of_the_rigid_paper_wing_is_smooth_and_near_the_published_pe
     wingbeats from rest, the third recorded): no step-to-step alternation of F_z (its second
     difference below 5 % of the peak: measured 2.4 %; 23 % before the wake's convection velocities
     took the wake's core for the bound segments too), and the peak normal force within 25 % of 4 mN
-    (the paper's CFD about 4 mN; PteraSoftware 5.1 on the same wing 4.0 mN, issue 9; measured 4.5)."""
+    (the paper's CFD about 4 mN; PteraSoftware 5.1 on the same wing 4.0 mN, issue 9; measured 4.5).
+    The regression pin is the second wingbeat's mean lift: the third's is the chaotic wake's (the
+    wing meets its earlier wake), and rounding alone moves it by several per cent (1.971 mN on an
+    Intel Xeon, 1.987 on an AMD EPYC with the same code; 2.038 with the wake's velocities on the wing
+    in single precision, whose second wingbeat moved by 3e-4)."""
     import logging
 
     rigid = modal.plate_modes(modal.read_mesh(meshes.path()), modal.PlateMaterial(7.3e11, 235.5, 0.17e-3), 2)
@@ -443,7 +539,9 @@ def test_hover_force_of_the_rigid_paper_wing_is_smooth_and_near_the_published_pe
     peak = np.abs(fz).max()
     assert np.abs(fz[2:] - 2 * fz[1:-1] + fz[:-2]).max() < 0.05 * peak
     assert peak == pytest.approx(4.0e-3, rel=0.25)
-    assert r.summary()["mean_lift_n"] == pytest.approx(1.9708e-3, rel=1e-2)  # regression pin
+    second = fly(rigid, PAPER, UVLM3DParameters(chordwise_panels=20, spanwise_panels=10),
+                 settings=FlightSettings(steps_per_wingbeat=72, wingbeats=2))
+    assert second.summary()["mean_lift_n"] == pytest.approx(1.9740e-3, rel=3e-3)  # regression pin
 
 
 def test_hover_is_converging_in_the_time_step():
