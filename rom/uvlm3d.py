@@ -3,7 +3,9 @@
 **Experimental** (issue 9 is open). Validated (``tests/test_uvlm3d.py``, VALIDATION.md): the steady
 lift slope of rectangles AR 1-20 (an independent horseshoe lattice, Helmbold), the near-field
 induced drag against the Trefftz-plane drag of the same span loading, the impulsively started
-high-aspect-ratio wing's mid-span section against Wagner and the 2D solver, its harmonic plunge
+high-aspect-ratio wing's mid-span section against Wagner and the 2D solver, the impulsively
+started AR 8 rectangle against Katz & Plotkin's own Program 16 (within 0.6 % from one chord of
+travel), its harmonic plunge
 against Theodorsen, Kelvin's theorem, the added mass against a finite-difference linearisation of
 the lattice step, the coupled loads (replay, power, the implicit added mass's work), the hover
 force history of the paper's rigid wing (smooth over three wingbeats at 20 x 10 panels and 72
@@ -11,7 +13,9 @@ steps; the second wingbeat's mean lift and peak F_z within 0.5 % from 72 to 144 
 first wingbeat's mean lift still gains about 2 % per halving of the step, and after the wing has
 met its own wake (third wingbeat) mean lift moves by up to 7 % with the step (the wake
 encounter is sensitive to any small change); the span efficiency of coarse lattices is above 1;
-the side-by-side with PteraSoftware (``scripts/peer_pterasoftware.py``). ``prepare`` logs a warning.
+the peak normal force in hover is 7-8 % above PteraSoftware 5.1's (``scripts/peer_pterasoftware.py``,
+its cause in ``scripts/peer_pterasoftware_budget.py``; mean lift within 3 %). ``prepare`` logs a
+warning.
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Sec. 13.12, on the actual planform and the
 deformed mid-surface of a :class:`modal.ModalModel`, in the wing frame (x chordwise from the

@@ -156,10 +156,10 @@ def panel_corner_grid(panels) -> np.ndarray:
 
 
 def our_case(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2,
-             velocity_lag: float = 0.0, wake_length: int | None = None) -> tuple:
+             velocity_lag: float = 0.0, wake_length: int | None = None, wake_viscosity: float = 0.0) -> tuple:
     """Our side of the case: n steps, dt [s], t (n,) [s], R (n, 3, 3) wing -> inertial, Ω (n, 3) [rad/s]
     (wing frame, at t - velocity_lag dt), the rigid flat lattice, UVLM3DParameters (free stream
-    ``speed`` [m/s] along +X, wake rows kept ``wake_length``, None: all)."""
+    ``speed`` [m/s] along +X, wake rows kept ``wake_length``, None: all; ``wake_viscosity`` [m²/s])."""
     _check_case(nc, ns, steps, wingbeats, speed)
     n = steps * wingbeats
     dt = 1.0 / (steps * FREQUENCY_HZ)
@@ -171,21 +171,23 @@ def our_case(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_ra
     lattice = planform_lattice(y, np.zeros_like(y), np.full_like(y, CHORD), nc)
     params = UVLM3DParameters(chordwise_panels=nc, spanwise_panels=ns, core_radius=core_radius,
                               freestream_speed=speed, freestream_direction=FREESTREAM_DIRECTION,
-                              wake_length=wake_length)
+                              wake_length=wake_length, wake_viscosity=wake_viscosity)
     return n, dt, t, rot, omega, lattice, params
 
 
 def ours_hover(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2,
-               velocity_lag: float = 0.0, bound_core: float | None = None, wake_length: int | None = None) -> dict:
+               velocity_lag: float = 0.0, bound_core: float | None = None, wake_length: int | None = None,
+               wake_viscosity: float = 0.0) -> dict:
     """Fly the case in rom/uvlm3d.py on the exactly rigid, flat lattice (``simulate_wing``), free stream
     ``speed`` [m/s] along +X. ``velocity_lag`` (fraction of a step) evaluates Ω at t - lag dt (a
     diagnostic: PteraSoftware's kinematic velocity is the backward difference of the panel positions,
     i.e. taken half a step back). ``bound_core`` (a diagnostic, fraction of the mean chord) replaces
     rom.uvlm3d.BOUND_CORE for this run (PteraSoftware's bound rings have a core of 0.03 mean chords,
-    :data:`PTERA_BOUND_CORE`). ``wake_length``: wake rows kept (None: all). Returns time, force_inertial, force_wing (n, 3) [N], corners (n, nc +
+    :data:`PTERA_BOUND_CORE`). ``wake_length``: wake rows kept (None: all); ``wake_viscosity`` [m²/s]:
+    the wake's cores grow with age (UVLM3DParameters). Returns time, force_inertial, force_wing (n, 3) [N], corners (n, nc +
     1, ns + 1, 3) [m] (inertial), run_s [s] (after a warm-up call that loads the compiled kernels)."""
     n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius, velocity_lag,
-                                                     wake_length)
+                                                     wake_length, wake_viscosity)
     warm = min(n, steps)  # warm-up, long enough to reach the parallel kernels: load or compile them untimed
     simulate_wing(lattice, dt, warm, rot[:warm], omega=omega[:warm], params=params)
     from flapwing.rom import uvlm3d

@@ -72,12 +72,13 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
     s = (ROOT / "rom" / "uvlm3d.py").read_text()
     for rel in ("aero", "loads", "uvlm2d"):
         s = _replace(s, f"from .{rel} import", f"from flapwing.rom.{rel} import")
-    s = _replace(s, "f = gam[k] * d / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]))",
-                 "den = (c2 + np.sqrt(abs(c4[k]))) if c4[k] < 0 else np.sqrt(c2 * c2 + abs(c4[k]))\n"
-                 "                f = gam[k] * d / (n1 * n2 * den)")
-    s = _replace(s, "out[p, k] = d / np.sqrt(c2 * c2 + c4[k]) * (cx * nx + cy * ny + cz * nz) / FOUR_PI",
-                 "den = (c2 + np.sqrt(abs(c4[k]))) if c4[k] < 0 else np.sqrt(c2 * c2 + abs(c4[k]))\n"
-                 "            out[p, k] = d / den * (cx * nx + cy * ny + cz * nz) / FOUR_PI")
+    den = "((c2 + np.sqrt(abs(c4))) if c4 < 0 else np.sqrt(c2 * c2 + abs(c4)))"
+    s = _replace(s, "    return (a1 * n2 - a2 * n1) / (n1 * n2 * np.sqrt(c2 * c2 + c4))",
+                 f"    return (a1 * n2 - a2 * n1) / (n1 * n2 * {den})")
+    s = _replace(s, "* (one / np.sqrt(c2 * c2 + c4))", f"* (one / {den})")
+    s = _replace(s, "row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]) * FOUR_PI)",
+                 "row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * "
+                 "((c2 + np.sqrt(abs(c4[k]))) if c4[k] < 0 else np.sqrt(c2 * c2 + abs(c4[k]))) * FOUR_PI)")
     # a negative c4 = -(r_c² |r0|²)² selects the algebraic kernel (c2 + r_c² |r0|²)
     s = _replace(s, "        seg[7, m] = r ** 4 * l2 * l2",
                  "        seg[7, m] = -(r ** 4 * l2 * l2) if r < SPLIT else r ** 4 * l2 * l2")
@@ -106,8 +107,8 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
                "                m += 1\n"
                "        return k\n") + old
         s = _replace(s, old, new)
-        s = _replace(s, "            s32[7, k] = max(rc4 * l2 * l2, seg[7, k]) if k < n_wseg else rc4 * l2 * l2",
-                     "            s32[7, k] = seg[7, k]  # each segment's own core")
+        s = _replace(s, "            s32[7, k] = rc4 * l2 * l2",
+                     "            s32[7, k] = seg[7, kk]  # each segment's own core")
     name = f"uvlm3d_ptera_{'cores' if wake_cores else 'bound'}"
     path = folder / f"{name}.py"
     path.write_text(s)
