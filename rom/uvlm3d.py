@@ -401,12 +401,11 @@ def normal_influence(targets, normals, seg, n_seg, out):
             cx = r1y * r2z - r1z * r2y
             cy = r1z * r2x - r1x * r2z
             cz = r1x * r2y - r1y * r2x
-            c2 = cx * cx + cy * cy + cz * cz
-            n1 = np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z + TINY)
-            n2 = np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z + TINY)
             r0x, r0y, r0z = bx[k] - ax[k], by[k] - ay[k], bz[k] - az[k]
-            d = (r0x * r1x + r0y * r1y + r0z * r1z) * n2 - (r0x * r2x + r0y * r2y + r0z * r2z) * n1
-            row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]) * FOUR_PI)
+            f = _factor_divide(r0x * r1x + r0y * r1y + r0z * r1z, r0x * r2x + r0y * r2y + r0z * r2z,
+                               r1x * r1x + r1y * r1y + r1z * r1z, r2x * r2x + r2y * r2y + r2z * r2z,
+                               cx * cx + cy * cy + cz * cz, c4[k], TINY, 1.0)
+            row[k] = f * (cx * nx + cy * ny + cz * nz) / FOUR_PI
 
 
 @njit(cache=True)

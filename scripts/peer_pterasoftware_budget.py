@@ -72,13 +72,11 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
     s = (ROOT / "rom" / "uvlm3d.py").read_text()
     for rel in ("aero", "loads", "uvlm2d"):
         s = _replace(s, f"from .{rel} import", f"from flapwing.rom.{rel} import")
+    # the segment factor of every kernel (induced velocities and the influence matrix)
     den = "((c2 + np.sqrt(abs(c4))) if c4 < 0 else np.sqrt(c2 * c2 + abs(c4)))"
     s = _replace(s, "    return (a1 * n2 - a2 * n1) / (n1 * n2 * np.sqrt(c2 * c2 + c4))",
                  f"    return (a1 * n2 - a2 * n1) / (n1 * n2 * {den})")
     s = _replace(s, "* (one / np.sqrt(c2 * c2 + c4))", f"* (one / {den})")
-    s = _replace(s, "row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * np.sqrt(c2 * c2 + c4[k]) * FOUR_PI)",
-                 "row[k] = d * (cx * nx + cy * ny + cz * nz) / (n1 * n2 * "
-                 "((c2 + np.sqrt(abs(c4[k]))) if c4[k] < 0 else np.sqrt(c2 * c2 + abs(c4[k]))) * FOUR_PI)")
     # a negative c4 = -(r_c² |r0|²)² selects the algebraic kernel (c2 + r_c² |r0|²)
     s = _replace(s, "        seg[7, m] = r ** 4 * l2 * l2",
                  "        seg[7, m] = -(r ** 4 * l2 * l2) if r < SPLIT else r ** 4 * l2 * l2")
