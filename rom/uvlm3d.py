@@ -672,22 +672,12 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
 
     # 2. velocities at the load points (the wake's from above plus the bound segments') and at the
     # wake corners (single precision, every segment)
-    n_wp = (nw + 1) * (ns + 1) if free_wake else 0
-    targets = np.empty((n_load + n_wp, 3))
-    for m in range(n_load):
-        for c in range(3):
-            targets[m, c] = wing[npan + m, c]
-    for k in range(n_wp):
-        kk, j = k // (ns + 1), k % (ns + 1)
-        for c in range(3):
-            targets[n_load + k, c] = wk[kk, j, c]
-    vt = np.zeros((n_load + n_wp, 3))
-    for m in range(n_load):
-        for c in range(3):
-            vt[m, c] = vwing[npan + m, c]
+    load, vload = wing[npan:], vwing[npan:]
     bound = np.ascontiguousarray(seg[:, n_wseg:n_all])
-    velocities(targets[:n_load], bound, n_bseg, vt[:n_load])
+    velocities(load, bound, n_bseg, vload)
     c0 = n_wseg + (nc + 1) * ns
+    n_wp = (nw + 1) * (ns + 1) if free_wake else 0
+    vcorner = np.zeros((n_wp, 3), np.float32)
     if n_wp > 0:
         # every segment with the wake's core: the bound segments' small core would kick a wake corner
         # passing within a core of one by millimetres in a step (hover, stroke reversal)
@@ -698,16 +688,17 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
                 s32[r, k] = seg[r, kk]
             l2 = (seg[3, kk] - seg[0, kk]) ** 2 + (seg[4, kk] - seg[1, kk]) ** 2 + (seg[5, kk] - seg[2, kk]) ** 2
             s32[7, k] = rc4 * l2 * l2
-        vt32 = np.zeros((n_wp, 3), np.float32)
-        velocities32(targets[n_load:].astype(np.float32), s32, n_all, vt32)
-        for p in range(n_wp):
+        corners32 = np.empty((n_wp, 3), np.float32)
+        for k in range(n_wp):
+            kk, j = k // (ns + 1), k % (ns + 1)
             for c in range(3):
-                vt[n_load + p, c] = vt32[p, c]
+                corners32[k, c] = wk[kk, j, c]
+        velocities32(corners32, s32, n_all, vcorner)
 
     # 3. loads: Kutta-Joukowski on the bound segments + the unsteady pressure term per panel
     for m in range(n_load):
         k = n_wseg + m if m < n_span else c0 + m - n_span
-        x, y, z = targets[m, 0], targets[m, 1], targets[m, 2]
+        x, y, z = load[m, 0], load[m, 1], load[m, 2]
         # deformation velocity at the midpoint: mean of the segment's ring corners
         if m < n_span:
             i, j = m // ns, m % ns
@@ -715,9 +706,9 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
         else:
             j, i = (m - n_span) // nc, (m - n_span) % nc
             dw = 0.5 * (vel[1, i, j] + vel[1, i + 1, j])
-        ux = vinf[0] - (o1 * z - o2 * y) + vt[m, 0]
-        uy = vinf[1] - (o2 * x - o0 * z) + vt[m, 1]
-        uz = vinf[2] - (o0 * y - o1 * x) - dw + vt[m, 2]
+        ux = vinf[0] - (o1 * z - o2 * y) + vload[m, 0]
+        uy = vinf[1] - (o2 * x - o0 * z) + vload[m, 1]
+        uz = vinf[2] - (o0 * y - o1 * x) - dw + vload[m, 2]
         lx, ly, lz = seg[3, k] - seg[0, k], seg[4, k] - seg[1, k], seg[5, k] - seg[2, k]
         s = rho * seg[6, k]
         forces[m, 0] = s * (uy * lz - uz * ly)
@@ -762,10 +753,10 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
         for j in range(ns + 1):
             vx, vy, vz = f[3, 0], f[3, 1], f[3, 2]
             if free_wake:
-                p = n_load + (k - 1) * (ns + 1) + j
-                vx += rot[0, 0] * vt[p, 0] + rot[0, 1] * vt[p, 1] + rot[0, 2] * vt[p, 2]
-                vy += rot[1, 0] * vt[p, 0] + rot[1, 1] * vt[p, 1] + rot[1, 2] * vt[p, 2]
-                vz += rot[2, 0] * vt[p, 0] + rot[2, 1] * vt[p, 1] + rot[2, 2] * vt[p, 2]
+                u = vcorner[(k - 1) * (ns + 1) + j]
+                vx += rot[0, 0] * u[0] + rot[0, 1] * u[1] + rot[0, 2] * u[2]
+                vy += rot[1, 0] * u[0] + rot[1, 1] * u[1] + rot[1, 2] * u[2]
+                vz += rot[2, 0] * u[0] + rot[2, 1] * u[1] + rot[2, 2] * u[2]
             wake[k, j, 0] = wake[k - 1, j, 0] + dt * vx
             wake[k, j, 1] = wake[k - 1, j, 1] + dt * vy
             wake[k, j, 2] = wake[k - 1, j, 2] + dt * vz

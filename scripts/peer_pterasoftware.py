@@ -377,8 +377,9 @@ def timing(nc: int = 20, ns: int = 10, steps: int = 72, wingbeats: int = 3, frac
         cut = [ours_hover(nc, ns, steps, wingbeats, fraction * TIP_SPEED, wake_length=wake_length)
                for _ in range(repeat)]
         lift = [float(-r["force_inertial"][:, 0].mean()) for r in (runs[0], cut[0])]
-        res.update({"wake_length": wake_length, "ours_truncated_s_per_wingbeat": min(r["run_s"] for r in cut) / wingbeats,
-                    "speed_ratio_truncated": p["run_s"] / min(r["run_s"] for r in cut),
+        truncated = min(r["run_s"] for r in cut)
+        res.update({"wake_length": wake_length, "ours_truncated_s_per_wingbeat": truncated / wingbeats,
+                    "speed_ratio_truncated": p["run_s"] / truncated,
                     "mean_lift_whole_wake_n": lift[0], "mean_lift_truncated_n": lift[1],
                     "mean_lift_change": lift[1] / lift[0] - 1.0,
                     "ptera_mean_lift_n": float(-p["force_inertial"][:, 0].mean())})
