@@ -55,7 +55,9 @@ CSV, two files:
   and one line per mode, in the order of the shape columns.
 
 UFF (``.uff``, ``.unv``; universal file format, read with pyuff): node coordinates from dataset
-15 or 2411 (x, y [m]; z is ignored: the wing is planar), and either
+15 or 2411 (x, y in the file's length unit, which its units dataset 164 gives, e.g. millimetres with
+length factor 1000; metres if the file has no dataset 164; z is ignored: the wing is planar), and
+either
 
 * dataset 55 (data at nodes), analysis type 2 (normal mode: frequency [Hz] and modal viscous
   damping ratio in the set) or 3 (complex eigenvalue λ: f = |λ| / 2π, ζ = -Re λ / |λ|; the shape is
@@ -276,13 +278,32 @@ def _uff_sets(path: str) -> list[dict]:
     return [sets] if isinstance(sets, dict) else list(sets)
 
 
+def _uff_length_unit(sets: list[dict], path: str) -> float:
+    """The file's length unit in metres from its units dataset 164 (1 without one: SI assumed).
+
+    Dataset 164 stores the factor that converts SI to the file's units (1000 for millimetres), so
+    a length in the file divided by it is in metres."""
+    factors = {float(s["length"]) for s in sets if s.get("type") == 164 and "length" in s}
+    if not factors:
+        return 1.0
+    if len(factors) > 1:
+        raise ValueError(f"the UFF file {path!r} has {len(factors)} units datasets (164) with different length "
+                         f"factors {sorted(factors)}; expected one")
+    factor = factors.pop()
+    if not np.isfinite(factor) or factor <= 0.0:
+        raise ValueError(f"the UFF file {path!r}: units dataset 164 has length factor {factor!r}; expected a "
+                         "positive number (1 for metres, 1000 for millimetres)")
+    return 1.0 / factor
+
+
 def _uff_nodes(sets: list[dict], path: str) -> dict[int, tuple[float, float]]:
+    unit = _uff_length_unit(sets, path)
     nodes: dict[int, tuple[float, float]] = {}
     for s in sets:
         if s.get("type") in (15, 2411):
             for n, x, y in zip(np.asarray(s["node_nums"]).astype(int), np.asarray(s["x"], float),
                                np.asarray(s["y"], float)):
-                nodes[int(n)] = (float(x), float(y))
+                nodes[int(n)] = (float(x) * unit, float(y) * unit)
     if not nodes:
         raise ValueError(f"the UFF file {path!r} has no node coordinates (dataset 15 or 2411)")
     return nodes

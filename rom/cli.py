@@ -165,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     add_commands(sub)
 
-    pf = sub.add_parser("fly", help="fly a modal model with prescribed kinematics (DBET, UVLM or vacuum)")
+    pf = sub.add_parser("fly", help="fly a modal model with prescribed kinematics (DBET, strip or 3D UVLM, or vacuum)")
     pf.add_argument("modes", help="modal model file written by `flapwing modes` (.npz)")
     add_flight_options(pf)
     pf.add_argument("-o", "--output", required=True, help="output folder")
@@ -231,6 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # a sweep's says how to resume
         print(f"flapwing: {_one_line(exc) or 'interrupted'}", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        return _reader_left()
     except DivergenceError as exc:
         print(f"flapwing: error: {_one_line(exc)}", file=sys.stderr)
         return 3
@@ -245,11 +247,27 @@ def main(argv: list[str] | None = None) -> int:
         print(f"flapwing: error: internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (please report)",
               file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps(result))
-    else:
-        _print(result)
+    try:
+        if args.json:
+            print(json.dumps(result))
+        else:
+            _print(result)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        return _reader_left()
     return 0
+
+
+def _reader_left() -> int:
+    """``flapwing ... | head``: the reader of stdout closed the pipe. Not an error of the run (its files
+    are written); send the rest of stdout to /dev/null, so that the interpreter's final flush raises no
+    second BrokenPipeError, and exit as a tool killed by SIGPIPE would (128 + 13)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor (captured)
+        pass
+    return 141
 
 
 if __name__ == "__main__":

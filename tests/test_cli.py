@@ -196,6 +196,19 @@ def test_console_entry_point_module():
     assert r.returncode == 0 and "modes" in r.stdout
 
 
+def test_a_closed_pipe_is_no_error(tmp_path, model_file):
+    """`flapwing fly ... | head -0`: the reader has gone before the summary is printed. The flight's
+    files are written, stderr stays empty (no BrokenPipeError traceback, not even at exit) and the exit
+    code is a SIGPIPE-killed tool's, 141."""
+    cmd = [sys.executable, "-m", "flapwing.rom.cli", "fly", str(model_file), "--vacuum", "--wingbeats", "2",
+           "-o", str(tmp_path / "f"), "--no-plots"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader leaves at once
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and err == ""
+    assert (tmp_path / "f" / "history.csv").is_file()
+
+
 def test_modes_with_thickness_and_density_fields(capsys, tmp_path):
     mesh = modal.read_mesh(meshes.path())
     np.savetxt(tmp_path / "h.csv", np.full(mesh.n_nodes, 0.17e-3))

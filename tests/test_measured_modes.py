@@ -188,6 +188,38 @@ def test_uff_mode_shapes_round_trip_flies_as_the_fe_modes(mesh, fe_flight, measu
     assert np.array_equal(modal.load(tmp_path / "cli.npz").dofs, fit.model.dofs)  # the CLI is this fit
 
 
+def write_uff_units(path, length_factor, code=5):
+    """Units dataset 164: ``length_factor`` converts metres to the file's length unit (1000: mm)."""
+    pyuff.UFF(str(path)).write_sets(pyuff.prepare_164(
+        units_code=code, units_description="file units", temp_mode=1, length=length_factor, force=1.0, temp=1.0,
+        temp_offset=273.15), mode="add")
+
+
+def test_uff_in_millimetres_reads_in_metres(measured, tmp_path):
+    """A scan exported in millimetres (dataset 164, length factor 1000, what vibrometer software writes
+    with mm selected): its node coordinates are divided by the factor; the same file without the units
+    dataset is read as metres, 1000 times too large. A bad or ambiguous units dataset is refused."""
+    in_mm = MeasuredModes(measured.points * 1000.0, measured.shapes, measured.frequencies_hz,
+                          measured.damping_ratios)
+    write_uff_units(tmp_path / "mm.uff", 1000.0)
+    write_uff_55(tmp_path / "mm.uff", in_mm)
+    back = read_measured_modes(tmp_path / "mm.uff")
+    assert back.points == pytest.approx(measured.points, rel=1e-5)
+    assert back.shapes == pytest.approx(measured.shapes, rel=1e-5)  # shapes are scale-free: not converted
+    write_uff_55(tmp_path / "no_units.uff", in_mm)
+    assert read_measured_modes(tmp_path / "no_units.uff").points == pytest.approx(measured.points * 1000.0,
+                                                                                 rel=1e-5)
+    write_uff_units(tmp_path / "two.uff", 1000.0)
+    write_uff_units(tmp_path / "two.uff", 1.0, code=1)
+    write_uff_55(tmp_path / "two.uff", in_mm)
+    with pytest.raises(ValueError, match=r"2 units datasets \(164\) with different length factors \[1.0, 1000.0\]"):
+        read_measured_modes(tmp_path / "two.uff")
+    write_uff_units(tmp_path / "zero.uff", 0.0)
+    write_uff_55(tmp_path / "zero.uff", in_mm)
+    with pytest.raises(ValueError, match="units dataset 164 has length factor 0.0; expected a positive number"):
+        read_measured_modes(tmp_path / "zero.uff")
+
+
 def test_uff_complex_modes_give_frequency_damping_and_real_shapes(measured, tmp_path):
     """Dataset 55 of a complex eigenvalue analysis: λ = -ζ ω_n + i ω_n sqrt(1 - ζ²) gives f = ω_n / 2π and
     ζ; a shape rotated by a phase gives back the real one (up to the sign, a convention)."""
