@@ -42,16 +42,20 @@ def _blocks(lang):
     return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
 
 
-def _commands(prefixes):
-    """The README's ``flapwing ...`` shell commands (continuations joined, comments and ``cmd && `` prefixes dropped)."""
+def _block_commands(block):
+    """A shell block's ``flapwing ...`` commands (continuations joined, comments and ``cmd && `` prefixes dropped)."""
     commands = []
-    for block in _blocks("bash"):
-        for line in block.replace("\\\n", " ").splitlines():
-            for part in line.split("&&"):
-                argv = shlex.split(part, comments=True)
-                if argv and " ".join(argv).startswith(prefixes):
-                    commands.append(argv)
+    for line in block.replace("\\\n", " ").splitlines():
+        for part in line.split("&&"):
+            argv = shlex.split(part, comments=True)
+            if argv and argv[0] == "flapwing":
+                commands.append(argv)
     return commands
+
+
+def _commands(prefixes):
+    """The README's ``flapwing ...`` commands in its bash blocks that start with one of ``prefixes``."""
+    return [argv for block in _blocks("bash") for argv in _block_commands(block) if " ".join(argv).startswith(prefixes)]
 
 
 def _option(argv, name):
@@ -158,6 +162,56 @@ def _walkthrough(tmp_path, monkeypatch, capsys, small):
 
 def test_walkthrough(tmp_path, monkeypatch, capsys):
     _walkthrough(tmp_path, monkeypatch, capsys, small=True)
+
+
+def test_measured_modes_commands(tmp_path, monkeypatch, capsys):
+    """The README's `flapwing modes-import` block as written (then its flight, small): CSV shapes with a
+    frequency table and a UFF file, made here from the plate's own FE modes sampled at scattered points,
+    fit back to those modes with the table's frequencies and damping, and the fitted model flies."""
+    import pyuff
+
+    from flapwing import modal
+
+    monkeypatch.chdir(tmp_path)
+    imports = [argv for block in _blocks("shell") for argv in _block_commands(block)]
+    assert [argv[1] for argv in imports] == ["modes-import", "modes-import", "fly"]
+    (mesh_cmd,) = [argv for argv in _commands(("flapwing mesh rectangle",)) if _option(argv, "-o") == "plate.msh"]
+    assert main(mesh_cmd[1:]) == 0
+    mesh = modal.read_mesh("plate.msh")
+    material = modal.PlateMaterial(7.3e7, 235.5, 0.17e-3)  # the README's density and thickness
+    fe = modal.plate_modes(mesh, material, 2)
+    points = np.array([0.0, 0.0]) + np.array([0.02, 0.05]) * np.random.default_rng(0).random((60, 2))
+    shapes = fe.evaluate(points).phi * np.array([1e3, -5e2])  # any unit and sign per mode
+    header = "x,y,w_1,w_2"
+    np.savetxt("shapes.csv", np.column_stack([points, shapes]), delimiter=",", header=header, comments="")
+    table = "".join(f"{float(f)!r},0.03\n" for f in fe.frequencies_hz)
+    Path("modes.csv").write_text("frequency_hz,damping_ratio\n" + table)
+    numbers, zeros = np.arange(1, 61), np.zeros(60, int)
+    uff = pyuff.UFF("scan.uff")
+    uff.write_sets(pyuff.prepare_15(node_nums=numbers, def_cs=zeros, disp_cs=zeros, color=zeros + 1, x=points[:, 0],
+                                    y=points[:, 1], z=np.zeros(60)), mode="add")
+    for k in range(2):
+        uff.write_sets(pyuff.prepare_55(
+            model_type=1, analysis_type=2, data_ch=2, spec_data_type=8, data_type=2, n_data_per_node=3, r1=zeros * 0.0,
+            r2=zeros * 0.0, r3=shapes[:, k], load_case=1, mode_n=k + 1, freq=float(fe.frequencies_hz[k]), modal_m=1.0,
+            modal_damp_vis=0.03, modal_damp_his=0.0, node_nums=numbers), mode="add")
+    capsys.readouterr()
+    for argv in imports:
+        run = argv + ["--overwrite"] if argv[1] == "modes-import" else argv + SMALL_FLIGHT + ["--no-plots"]
+        code = main(run[1:])
+        out, err = capsys.readouterr()
+        assert code == 0, (run, err)
+        if argv[1] == "modes-import":
+            fitted = modal.load(_option(argv, "-o"))
+            assert fitted.frequencies_hz == pytest.approx(fe.frequencies_hz, rel=1e-5)
+            assert np.array_equal(fitted.damping_ratios, [0.03, 0.03])
+            error = np.minimum(*(np.linalg.norm(fitted.dofs - sign * fe.dofs, axis=0) for sign in (1, -1)))
+            # the FE modes back: 3-4 % (all dofs, slopes too) from 60 noise-free samples and the regulariser
+            assert np.all(error < 0.08 * np.linalg.norm(fe.dofs, axis=0)), error
+            if "--json" in argv:
+                assert {"fit_residual", "mass_orthogonality"} <= set(json.loads(out))  # what the comment promises
+    summary = json.loads((Path(_option(imports[2], "-o")) / "summary.json").read_text())
+    assert summary["wingbeats_run"] == 2 and summary["tip_te_peak_deflection_m"] > 1e-3
 
 
 @pytest.mark.slow
