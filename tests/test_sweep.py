@@ -203,6 +203,11 @@ def test_dask_local_cluster_equals_local(tmp_path):
     ({"grid": {"model": ["dbet", "cfd"]}}, r"model = 'cfd', expected one of 'dbet', 'uvlm'"),
     ({"gird": {"f1_hz": [40]}}, "unknown sweep spec sections"),
     ([1, 2], "must be a mapping"),
+    ({"cases": [{"veins": "fruitfly_veined"}]}, "vein 'costa' does not follow mesh edges"),  # the rectangle's
+    ({"cases": [{"mesh": "fruitfly_veined", "veins": "none.json"}]}, "veins file not found: 'none.json'"),
+    ({"cases": [{"planform": "rectangle", "span": 0.05, "chord": 0.02, "veins": "fruitfly_veined"}]},
+     "needs planform = 'mesh'"),
+    ({"grid": {"vein_stiffness_scale": [1.0, 0.0]}}, "vein_stiffness_scale = 0.0, expected a positive factor"),
 ])
 def test_bad_sweeps_are_refused_before_any_case_runs(tmp_path, spec, match):
     with pytest.raises(ValueError, match=match):
@@ -292,3 +297,30 @@ def test_the_fork_servers_warm_up_flight_runs():
 
     assert warmup.WARMED
     assert "flapwing.rom.sweep.warmup" in pools.PRELOAD
+
+
+def test_a_sweep_over_vein_stiffness_flies_the_veined_wing(tmp_path):
+    """``veins`` (a shipped veined wing's name) with ``vein_stiffness_scale``: each case's wing is the
+    FE model of the mesh with its veins scaled (f1 equal to plate_modes' to 1e-9), stiffer veins give
+    a higher f1 and a smaller tip deflection, and the same wing without veins is a different model."""
+    from flapwing.modal.veins import Vein, read_veins
+
+    membrane = {"modulus": 3e9, "density": 1200.0, "thickness": 2e-6, "poisson": 0.3}  # scripts/veined_wing.py's
+    flight = {"frequency_hz": 200.0, "roll_amplitude_deg": 70.0, "pitch_amplitude_deg": 45.0, "wingbeats": 2}
+    spec = {"base": {"mesh": "fruitfly_veined", "veins": "fruitfly_veined", **membrane, **flight},
+            "grid": {"vein_stiffness_scale": [0.5, 2.0]}, "cases": [{"veins": None}]}
+    s = run_sweep(spec, tmp_path / "s", workers=1, progress=False)
+    assert (s.cases, s.completed, s.failed) == (3, 3, 0)
+    data = table(s.results)
+    mesh = modal.read_mesh(meshes.path("fruitfly_veined"))
+    material = modal.PlateMaterial(3e9, 1200.0, 2e-6, 0.3)
+    veins = read_veins(meshes.outline_path("fruitfly_veined"))
+    for i, scale in enumerate((0.5, 2.0)):
+        scaled = [Vein(v.line, v.section.scaled(scale, 1.0)) for v in veins]
+        f1 = modal.plate_modes(mesh, material, 2, veins=scaled).frequencies_hz[0]
+        assert data["f1_hz_model"][i] == pytest.approx(f1, rel=1e-9)
+    bare = modal.plate_modes(mesh, material, 2).frequencies_hz[0]
+    assert data["f1_hz_model"][2] == pytest.approx(bare, rel=1e-9)
+    assert bare < data["f1_hz_model"][0] < data["f1_hz_model"][1]
+    assert data["tip_te_peak_deflection_m"][1] < data["tip_te_peak_deflection_m"][0]
+    assert len(list((tmp_path / "s" / "modal").glob("*.npz"))) == 3  # one model per wing

@@ -308,7 +308,7 @@ def test_single_precision_kernel_matches_double_on_a_hover_wake():
     t = np.arange(n) * dt
     h = simulate_wing(lat, dt, n, rotation=PAPER.rotation(t), omega=PAPER.evaluate(t).angular_velocity, params=p)
     st = h.state
-    n_seg, nw = int(st.count[2]), n - 1
+    nw = n - 1
     n_wseg = (nw + 1) * 5 + nw * 6
     seg = np.ascontiguousarray(st.seg[:, 5:n_wseg])  # the wake without its newest line: the wake's core
     rng = np.random.default_rng(3)

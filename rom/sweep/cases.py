@@ -47,7 +47,13 @@ WING: dict[str, tuple] = {
     "poisson": (PAPER_WING["poisson"], lambda v: _finite(v) and -1 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
     "f1_hz": (None, lambda v: v is None or _positive(v), "a positive first natural frequency [Hz] (or null)"),
     "mass_mg": (None, lambda v: v is None or _positive(v), "a positive wing mass [mg] (or null)"),
+    "veins": (None, lambda v: v is None or (isinstance(v, str) and v != ""),
+              "a veins file (JSON, as flapwing modes --veins) or a shipped veined wing's name (or null: none)"),
+    "vein_stiffness_scale": (1.0, _positive, "a positive factor on every vein's EI and GJ"),
+    "vein_mass_scale": (1.0, _positive, "a positive factor on every vein's mass and rotary inertia"),
 }
+#: The vein parameters of WING: part of a case's structure only when veins are given.
+VEIN_PARAMETERS = ("veins", "vein_stiffness_scale", "vein_mass_scale")
 
 def _optional(check):
     return lambda v: v is None or check(v)
@@ -78,7 +84,7 @@ PARAMETERS: dict[str, object] = {"model": OPTIONS["model"].default, **{k: v[0] f
                                  **{k: v[0] for k, v in PLANFORM.items()}}
 #: What a case's modal model depends on (with ``planform`` != "mesh": the planform's parameters and
 #: element size instead of ``mesh``; see :func:`_structural_key`).
-STRUCTURAL = ("mesh", "modulus", "density", "thickness", "poisson")
+STRUCTURAL = ("mesh", "modulus", "density", "thickness", "poisson")  # and VEIN_PARAMETERS when veins are given
 #: What a case's record and results.csv hold: the flight summary's values (FLIGHT_OUTPUTS) and the
 #: scaled wing's f1 and mass. REQUIRED_OUTPUTS: those every valid record has (the records of
 #: version 0.1 lack the wing-wide peak and the station positions and stay valid).
@@ -201,12 +207,15 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
             if not seen:
                 _note_fine(case, fine)
             keys = (("planform", repr([case.get(k) for k in (*PLANFORM, "element_size")])),
-                    ("flight", repr([case[k] for k in OPTIONS])))
+                    ("flight", repr([case[k] for k in OPTIONS])),
+                    ("veins", repr([case[k] for k in ("mesh", "planform", *VEIN_PARAMETERS)])))
             if all(k in fine for k in keys):
                 continue
             try:
                 planform_of(case)
                 flight_config(case).inputs()
+                if keys[2] not in fine:
+                    check_case_veins(case)
                 fine.update(keys)
             except (ValueError, TypeError) as exc:
                 bad.append(f"case {i} ({_short(case)}): {exc}")
@@ -252,7 +261,7 @@ def _short(case: dict) -> str:
 ADDED_AFTER_0_1 = ("roll_offset_deg", "pitch_offset_deg", "yaw_offset_deg", "kinematics", "theta", "angle_reference",
                    "wingbeats", "max_wingbeats", "max_memory_gb", "chordwise_panels", "spanwise_panels", "core_radius",
                    "wake_length", "freestream_speed", "freestream_azimuth_deg", "freestream_elevation_deg",
-                   "force_resolution", "wake_viscosity", *PLANFORM)
+                   "force_resolution", "wake_viscosity", *PLANFORM, *VEIN_PARAMETERS)
 
 
 def case_id(case: dict) -> str:
@@ -268,6 +277,8 @@ def _structural_key(case: dict) -> str:
     default resolved) and the material."""
     if case.get("planform", "mesh") == "mesh":
         key = {k: case[k] for k in STRUCTURAL}
+        if case.get("veins") is not None:  # without veins: the key of version 0.1
+            key.update({k: case[k] for k in VEIN_PARAMETERS})
     else:
         key = {k: case[k] for k in STRUCTURAL if k != "mesh"}
         key.update(planform=case["planform"], **{k: case[k] for k in PLANFORM_FIELDS},
@@ -308,6 +319,51 @@ def element_size_of(case: dict) -> float | None:
     return case["element_size"] if case.get("element_size") is not None else 0.2 * planform.mean_chord
 
 
+def mesh_path_of(case: dict) -> str:
+    """The mesh file of a case with ``planform = "mesh"``: a shipped name (``meshes.PLANFORMS`` or
+    ``meshes.VEINED``) resolved, or the path as given."""
+    name = case["mesh"]
+    return str(meshes.path(name)) if name in meshes.PLANFORMS or name in meshes.VEINED else name
+
+
+_VEINS: dict[str, tuple] = {}
+
+
+def veins_of(case: dict) -> tuple:
+    """The veins of a case (:class:`modal.veins.Vein`, sections scaled by ``vein_stiffness_scale`` and
+    ``vein_mass_scale``), () without; ``veins`` a veins file or a shipped veined wing's name (its
+    outline file). The file is read once per process. ValueError, one line, for an unreadable file
+    or veins on a parametric planform (whose mesh edges cannot follow them)."""
+    source = case.get("veins")
+    if source is None:
+        return ()
+    if case.get("planform", "mesh") != "mesh":
+        raise ValueError(f"veins = {source!r} needs planform = 'mesh': the veins must follow the edges of a mesh "
+                         f"made with them (flapwing mesh outline), not of a generated {case['planform']!r} planform")
+    if source not in _VEINS:
+        from flapwing.modal.veins import read_veins
+
+        path = meshes.outline_path(source) if source in meshes.VEINED else source
+        _VEINS[source] = read_veins(path)
+    stiffness, mass = case.get("vein_stiffness_scale", 1.0), case.get("vein_mass_scale", 1.0)
+    if stiffness == 1.0 and mass == 1.0:
+        return _VEINS[source]
+    from flapwing.modal.veins import Vein
+
+    return tuple(Vein(v.line, v.section.scaled(stiffness, mass)) for v in _VEINS[source])
+
+
+def check_case_veins(case: dict) -> None:
+    """Before a sweep runs: the case's veins file reads and its veins follow the edges of its mesh."""
+    veins = veins_of(case)
+    if veins:
+        from flapwing import modal
+        from flapwing.modal.veins import check_veins
+
+        mesh = modal.read_mesh(mesh_path_of(case))
+        check_veins(veins, mesh.points, mesh.triangles)
+
+
 def load_spec(path: str | os.PathLike) -> dict:
     """Read a sweep spec from TOML (``.toml``) or JSON."""
     path = Path(path)
@@ -344,10 +400,7 @@ def modal_model_for(case: dict, n_modes: int):
         model = modal.plate_modes(planform_mesh(planform.outline(), size), material, n_modes)
         model.info["planform"] = {**planform.to_dict(), "element_size": size}
         return model
-    mesh_path = case["mesh"]
-    if mesh_path in meshes.PLANFORMS:
-        mesh_path = str(meshes.path(mesh_path))
-    return modal.plate_modes(modal.read_mesh(mesh_path), material, n_modes)
+    return modal.plate_modes(modal.read_mesh(mesh_path_of(case)), material, n_modes, veins=veins_of(case))
 
 
 def flight_config(case: dict) -> FlightConfig:
