@@ -19,7 +19,11 @@ exact), one after the other:
    age, r_c² = r_c0² + 4 λ (ν + a |Γ|) age (λ = 1.25643, a = 1e-4, ν = 1.506e-5 m²/s, a row shed k
    steps ago has age (k + 1) dt), same kernel, and the wake corners are convected with each
    segment's own core; ours: a constant 0.2 mean chords (Vatistas n = 2) and the wake core for
-   every segment in the convection. Variant: PteraSoftware's (with 1.).
+   every segment in the convection. Variant: PteraSoftware's (with 1.), and the same with the
+   wake's newest line keeping the bound core: PteraSoftware's newest ring has the core of a ring
+   one step old while its front leg lies on the bound trailing-edge line (core r_c0), so the two
+   coincident lines leave a residual of the whole trailing-edge circulation; ours cancels them.
+   Also both at 144 steps (their smoothness).
 3. **Force formula** (post hoc): PteraSoftware's unsteady term is ρ ΔS n (Γ_ij(t) - Γ_ij(t - dt))/dt
    with the ring's own strength, first order (ours: the panel mean (Γ_ij + Γ_i-1,j)/2, second-order
    backward differences), and its trailing-edge back legs carry Kutta-Joukowski forces with the
@@ -65,10 +69,13 @@ def _replace(source: str, old: str, new: str) -> str:
     return source.replace(old, new)
 
 
-def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path):
+def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path, newest_aged: bool = True):
     """A copy of rom.uvlm3d with PteraSoftware's kernel 1/(h² + r_c²) for segments whose core is below
     KERNEL_SPLIT mean chords (bound, and the wake's newest line) and, with ``wake_cores``, its
-    age-grown wake cores (module docstring, 2.) for time step dt [s]."""
+    age-grown wake cores (module docstring, 2.) for time step dt [s]. ``newest_aged``: the wake's
+    newest line (on the bound trailing-edge ring line) with the core of a ring one step old, as
+    PteraSoftware's newest ring (so the two coincident lines have different cores); False: the bound
+    core, so that they cancel but for the shed strength (as ours)."""
     s = (ROOT / "rom" / "uvlm3d.py").read_text()
     for rel in ("aero", "loads", "uvlm2d"):
         s = _replace(s, f"from .{rel} import", f"from flapwing.rom.{rel} import")
@@ -81,7 +88,8 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
     s = _replace(s, "        seg[7, m] = r ** 4 * l2 * l2",
                  "        seg[7, m] = -(r ** 4 * l2 * l2) if r < SPLIT else r ** 4 * l2 * l2")
     consts = (f"SPLIT = {KERNEL_SPLIT * mean_chord!r}\nAGE_CORE = {bool(wake_cores)!r}\nRC0 = {0.03 * mean_chord!r}\n"
-              f"LAMB = {PTERA_LAMB!r}\nSQUIRE = {PTERA_SQUIRE!r}\nNU = {PTERA_NU!r}\nDT_AGE = {float(dt)!r}\n")
+              f"LAMB = {PTERA_LAMB!r}\nSQUIRE = {PTERA_SQUIRE!r}\nNU = {PTERA_NU!r}\nDT_AGE = {float(dt)!r}\n"
+              f"NEWEST_AGED = {bool(newest_aged)!r}\n")
     s = _replace(s, "log = logging.getLogger(__name__)", consts + "log = logging.getLogger(__name__)")
     if wake_cores:
         old = ("    for m in range(offset, k):\n"
@@ -91,7 +99,8 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
                "        for i in range(n_rows + 1):\n"
                "            for j in range(ns):\n"
                "                ii = i if i < n_rows else n_rows - 1\n"
-               "                r2 = RC0 ** 2 + 4.0 * LAMB * (NU + SQUIRE * abs(gam[ii, j])) * (ii + 1) * DT_AGE\n"
+               "                r2 = RC0 ** 2 + 4.0 * LAMB * (NU + SQUIRE * abs(gam[ii, j])) * (ii + 1) * DT_AGE \\\n"
+               "                    if i > 0 or NEWEST_AGED else RC0 ** 2\n"
                "                l2 = (seg[3, m] - seg[0, m]) ** 2 + (seg[4, m] - seg[1, m]) ** 2 + (seg[5, m] - seg[2, m]) ** 2\n"
                "                seg[7, m] = -(r2 * l2) ** 2\n"
                "                m += 1\n"
@@ -107,7 +116,7 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path)
         s = _replace(s, old, new)
         s = _replace(s, "            s32[7, k] = rc4 * l2 * l2",
                      "            s32[7, k] = seg[7, kk]  # each segment's own core")
-    name = f"uvlm3d_ptera_{'cores' if wake_cores else 'bound'}"
+    name = f"uvlm3d_ptera_{'cores' if wake_cores else 'bound'}{'' if newest_aged else '_newest_bound'}_{round(1 / dt)}"
     path = folder / f"{name}.py"
     path.write_text(s)
     spec = importlib.util.spec_from_file_location(name, path)
@@ -318,9 +327,23 @@ def main(out: Path, quick: bool = False) -> dict:
         module = variant_module(True, base["dt"], mean_chord, Path(tmp))
         cores = run_ours(module, 72, 3, bound_core=0.03)
         wake_only = run_ours(module, 72, 3)  # our bound core: the trailing-edge line's two cores differ
+        # the newest wake line with the bound core (the two coincident trailing-edge lines cancel)
+        cancel = run_ours(variant_module(True, base["dt"], mean_chord, Path(tmp), newest_aged=False), 72, 3,
+                          bound_core=0.03)
+        newest = {}  # the newest line's core under step refinement, wingbeat 2 of 2
+        for s in (72, 144):
+            dt = 1.0 / (s * peer.FREQUENCY_HZ)
+            for aged in (True, False):
+                run = run_ours(variant_module(True, dt, mean_chord, Path(tmp), newest_aged=aged), s, 2, bound_core=0.03)
+                f = run["force"][s:, 2]
+                newest[f"{s} steps, newest line {'aged one step' if aged else 'with the bound core'}"] = (
+                    *per_wingbeat(run["force"], run["rot"], s)[1],
+                    1e3 * float(np.abs(np.diff(f, 2)).max()))
+    res["newest_line_core"] = newest
     rows = {}
     for label, run in (("ours", base), ("ours, PteraSoftware's bound core", bound),
                        ("ours, PteraSoftware's bound and wake cores", cores),
+                       ("ours, PteraSoftware's bound and wake cores, newest line with the bound core", cancel),
                        ("ours, PteraSoftware's wake cores, our bound core", wake_only)):
         for formula, f in force_formulas(run).items():
             if formula != "TE line KJ alone" and (label == "ours" or formula in ("ours", "PteraSoftware's formula")):
@@ -373,6 +396,10 @@ def tables(r: dict) -> str:
     for name, beats in [("PteraSoftware", r["ptera_72"])] + extra + list(r["budget_72"].items()):
         lines.append(f"| {name} | {beats[1][0]:.3f}, {beats[1][1]:.3f} | {beats[2][0]:.3f}, {beats[2][1]:.3f} | "
                      f"{100 * (beats[1][1] / ref - 1):+.1f} % |")
+    if "newest_line_core" in r:
+        lines += ["", "| ours with PteraSoftware's cores, wingbeat 2 | mean lift [mN] | peak F_z [mN] | "
+                  "largest step-to-step 2nd difference of F_z [mN] |", "|---|---|---|---|"]
+        lines += [f"| {k} | {v[0]:.3f} | {v[1]:.3f} | {v[2]:.3f} |" for k, v in r["newest_line_core"].items()]
     steps = sorted(r["dt_study"], key=int)
     lines += ["", "| wingbeat 2, our solution | " + " | ".join(f"{s} steps" for s in steps) + " |",
               "|---" * (len(steps) + 1) + "|"]
