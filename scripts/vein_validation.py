@@ -1,6 +1,6 @@
 """Validation numbers of the vein beams on the Argyris plate (VALIDATION.md, "Veins").
 
-Run from the repository root: ``python scripts/vein_validation.py`` (about 10 s on one core). The
+Run from the repository root: ``python scripts/vein_validation.py`` (about 30 s on one core). The
 independent models (Ritz, composite beam, constrained plate) are those of ``tests/test_veins_fe.py``,
 which checks the same numbers with tolerances; this script prints them in full.
 """
@@ -74,6 +74,30 @@ def main() -> dict:
     clamped = modal.plate_modes(mesh, t.PAPER, 6, veins=[Vein(t.LEADING_EDGE, t.TUBE)])
     out["invariance"] = {"vanishing_vein": float(np.abs(tiny.frequencies_hz / plain - 1).max()),
                          "leading_edge_vein": float(np.abs(clamped.frequencies_hz / plain - 1).max())}
+    out["interior_vein_convergence"] = interior_vein_convergence(t)
+    return out
+
+
+def interior_vein_convergence(t, ns=(2, 4, 8, 16, 32)) -> dict:
+    """Why veined wings converge at first order: a vein along mid-chord (EI 2e-5 N m², m 1e-3 kg/m)
+    from the root to the tip ("through") or to mid-span ("ends inside"), with and without torsional
+    stiffness GJ (1e-5 N m²), on nested n x 2n meshes against the finest: the largest relative error
+    of the six frequencies and of f1 per mesh, and the observed orders between successive meshes.
+    A torsion-stiff vein inside the plate puts a jump of w_nn across its line (its torsion moment
+    balances the jump of the plate's bending moment M_n), which the Argyris element, C² at its
+    vertices, cannot represent; a vein's end inside the membrane concentrates the stress."""
+    out = {}
+    for name, end in (("through", t.SPAN), ("ends inside", 0.5 * t.SPAN)):
+        for gj in (0.0, 1e-5):
+            vein = Vein(VeinLine("v", [[0.5 * t.CHORD, 0.0], [0.5 * t.CHORD, end]]), BeamSection(2e-5, gj, 1e-3))
+            f = {n: modal.plate_modes(modal.structured_rectangle(t.SPAN, t.CHORD, n, 2 * n), t.PAPER, 6,
+                                      veins=[vein]).frequencies_hz for n in ns}
+            err = np.array([np.abs(f[n] / f[ns[-1]] - 1).max() for n in ns[:-1]])
+            err1 = np.array([abs(f[n][0] / f[ns[-1]][0] - 1) for n in ns[:-1]])
+            out[f"{name}, GJ = {gj:g}"] = {
+                "finest_hz": f[ns[-1]].tolist(), "meshes": [f"{n} x {2 * n}" for n in ns[:-1]],
+                "max_error": err.tolist(), "max_error_orders": np.log2(err[:-1] / err[1:]).tolist(),
+                "f1_error": err1.tolist(), "f1_orders": np.log2(err1[:-1] / err1[1:]).tolist()}
     return out
 
 
