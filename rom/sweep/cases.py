@@ -208,7 +208,7 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
                 _note_fine(case, fine)
             keys = (("planform", repr([case.get(k) for k in (*PLANFORM, "element_size")])),
                     ("flight", repr([case[k] for k in OPTIONS])),
-                    ("veins", repr([case[k] for k in ("mesh", "planform", *VEIN_PARAMETERS)])))
+                    ("veins", repr([case[k] for k in ("mesh", "planform", "veins")])))  # the lines, not their scales
             if all(k in fine for k in keys):
                 continue
             try:
