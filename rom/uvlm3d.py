@@ -249,12 +249,15 @@ def ring_corners(panel: np.ndarray) -> np.ndarray:
     return ring
 
 
+@njit(cache=True)
 def load_point_values(ring: np.ndarray) -> np.ndarray:
     """Values at the load points (n_load, m) from ring-corner values (nc + 1, ns + 1, m): spanwise
-    segment midpoints of rows 0..nc-1 (i, j order), then chordwise segment midpoints (j, i order)."""
+    segment midpoints of rows 0..nc-1 (i, j order), then chordwise segment midpoints (j, i order),
+    the order of :func:`grid_segments` (the lattice's load_phi and :func:`lattice_step`'s load points)."""
+    m = ring.shape[2]
     span = 0.5 * (ring[:-1, :-1] + ring[:-1, 1:])  # (nc, ns, m)
     chord = 0.5 * (ring[:-1, :] + ring[1:, :])  # (nc, ns + 1, m)
-    return np.concatenate([span.reshape(-1, ring.shape[2]), chord.transpose(1, 0, 2).reshape(-1, ring.shape[2])])
+    return np.concatenate((span.reshape(-1, m), np.ascontiguousarray(chord.transpose(1, 0, 2)).reshape(-1, m)))
 
 
 def planform_lattice(y: np.ndarray, x_le: np.ndarray, x_te: np.ndarray, chordwise_panels: int,
@@ -616,23 +619,13 @@ def lattice_step(g, st, q, dq, om, step, Q, total):
             age_cores(seg, nw, ns, rc, g.core_growth)
 
     # wing targets: the collocation points, then the load points (midpoints of the bound segments of
-    # rows 0..nc-1: spanwise (i, j) first, then chordwise (j, i), the order of grid_segments)
+    # rows 0..nc-1, :func:`load_point_values`)
     n_load = forces.shape[0]
     n_span = nc * ns
     n_wing = npan + n_load
     wing = np.empty((n_wing, 3))
-    for i in range(nc):
-        for j in range(ns):
-            for c in range(3):
-                wing[i * ns + j, c] = col[i, j, c]
-    for i in range(nc):
-        for j in range(ns):
-            for c in range(3):
-                wing[npan + i * ns + j, c] = 0.5 * (ring[i, j, c] + ring[i, j + 1, c])
-    for j in range(ns + 1):
-        for i in range(nc):
-            for c in range(3):
-                wing[npan + n_span + j * nc + i, c] = 0.5 * (ring[i, j, c] + ring[i + 1, j, c])
+    wing[:npan] = col.reshape(npan, 3)
+    wing[npan:] = load_point_values(ring)
     # the wake's velocities on the wing: its newest line (the bound core, on the trailing-edge ring
     # line, where it must cancel the bound trailing segments) in double precision, the rest of the
     # wake (every segment with at least the wake's core) in single precision; the same single-precision
