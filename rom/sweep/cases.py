@@ -345,11 +345,9 @@ def veins_of(case: dict) -> tuple:
 
         path = meshes.outline_path(source) if source in meshes.VEINED else source
         _VEINS[source] = read_veins(path)
-    stiffness, mass = case.get("vein_stiffness_scale", 1.0), case.get("vein_mass_scale", 1.0)
-    if stiffness == 1.0 and mass == 1.0:
-        return _VEINS[source]
     from flapwing.modal.veins import Vein
 
+    stiffness, mass = case.get("vein_stiffness_scale", 1.0), case.get("vein_mass_scale", 1.0)
     return tuple(Vein(v.line, v.section.scaled(stiffness, mass)) for v in _VEINS[source])
 
 
