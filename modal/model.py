@@ -363,6 +363,7 @@ def plate_modes(mesh: PlanarMesh, material: PlateMaterial | OrthotropicPlateMate
     if veins and element != "argyris":
         raise ValueError(f"veins need the C1 Argyris element (element='argyris'), got {element!r}")
     t0 = time.perf_counter()
+    log.info("modal analysis: %d modes of %d triangles (%s)", n_modes, mesh.n_triangles, element)
     fe = plate_operators(mesh, material, element, veins)
     lam, dofs = solve_modes(fe.ops.stiffness, fe.ops.mass, fe.clamp, int(n_modes))
     info = {"n_dofs": int(fe.basis.N), "n_free_dofs": int(fe.clamp.shape[1]),

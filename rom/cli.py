@@ -1,8 +1,10 @@
 """The ``flapwing`` command line: ``mesh``, ``modes`` (:mod:`modal.cli`), ``fly``, ``sweep`` and ``run``.
 
 Every command checks its input before any long computation. Every failure is one line
-``flapwing: error: ...`` naming the file or option, exit status 2 (3 when a flight diverges, 130
-after an interruption), never a traceback. Outputs are all or nothing: written next to their place
+``flapwing: error: ...`` naming the file or option, exit status 2 (3 when a flight diverges), never a
+traceback. Ctrl-C (SIGINT) or SIGTERM stops any command within about a step of its computation, with
+one line and exit status 130 or 143 (:mod:`rom.interrupts`); their handlers are installed before the
+heavy imports, so this holds from start-up on. Outputs are all or nothing: written next to their place
 and moved in when complete; an existing output is refused unless ``--overwrite`` is given
 (:mod:`modal.cli`). With ``--json`` a command prints exactly one JSON object on stdout; logs go to
 stderr. Angles on the command line are in degrees (``_deg``), everything else SI.
@@ -17,14 +19,10 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
+from .interrupts import describe, exit_status, stop_on_signals
 
-from flapwing.modal.cli import (add_commands, add_material_options, add_overwrite_option,
-                                check_material_arguments, check_output_folder, modal_model, output_folder,
-                                positive_int, refuse_inputs_inside, write_outputs)
-from flapwing.modal.material import PAPER_WING
-
-from .models import MODELS
+# This module imports only the standard library at its top, so that `flapwing` installs its signal
+# handlers (main) before numpy, numba and scikit-fem load; the commands import what they use.
 
 log = logging.getLogger("flapwing")
 
@@ -93,6 +91,7 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
 
 def _cmd_fly(args) -> dict:
     from flapwing.modal import load
+    from flapwing.modal.cli import check_output_folder, output_folder, refuse_inputs_inside
 
     out = check_output_folder(args.output, args.overwrite)
     if args.overwrite:
@@ -110,6 +109,7 @@ def _cmd_fly(args) -> dict:
 def _cmd_run(args) -> dict:
     """The default job: the shipped default wing's modes, then a DBET flight; summary and plots."""
     from flapwing import meshes
+    from flapwing.modal.cli import check_output_folder, modal_model, output_folder, refuse_inputs_inside, write_outputs
 
     out = check_output_folder(args.output, args.overwrite)
     if args.overwrite:
@@ -159,6 +159,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from flapwing.modal.cli import add_commands, add_material_options, add_overwrite_option, positive_int
+    from flapwing.modal.material import PAPER_WING
+
+    from .models import MODELS
+
     parser = _Parser(
         prog="flapwing", description="Flapping flexible insect wings: plate modes and reduced-order models.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
@@ -205,6 +210,8 @@ def _print(result: dict, indent: str = "") -> None:
             print(f"{indent}{key}:")
             _print(value, indent + "  ")
         elif key in ("a", "b", "inertia_tensor", "convergence"):
+            import numpy as np
+
             print(f"{indent}{key}: {np.array2string(np.asarray(value), precision=4)}")
         else:
             print(f"{indent}{key}: {value}")
@@ -218,19 +225,41 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (module docstring)."""
+    with stop_on_signals():
+        args = None
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            return _run(parser, args)
+        except KeyboardInterrupt as exc:  # outputs are all or nothing: an interrupted command wrote none
+            print(f"flapwing: {_interruption(exc, args)}", file=sys.stderr)
+            return exit_status(exc)
+
+
+def _interruption(exc: KeyboardInterrupt, args) -> str:
+    """The one line for an interrupted command (without the ``flapwing: `` prefix): the interruption's
+    own message where it has one (a sweep's says how many cases are done), else what was stopped."""
+    message = _one_line(exc)
+    if message and message not in ("SIGINT", "SIGTERM"):
+        return message
+    output = getattr(args, "output", None)
+    return describe(exc) + (f": {output} was not written (nothing changed there)" if output else "")
+
+
+def _run(parser, args) -> int:
     from .flight import DivergenceError
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, stream=sys.stderr,
                         format="%(levelname)s %(name)s: %(message)s")
     if args.command in ("modes", "run"):
+        from flapwing.modal.cli import check_material_arguments
+
         check_material_arguments(parser, args)
     try:
         result = args.func(args)
-    except KeyboardInterrupt as exc:  # a sweep's says how to resume
-        print(f"flapwing: {_one_line(exc) or 'interrupted'}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt:
+        raise
     except BrokenPipeError:
         return _reader_left()
     except DivergenceError as exc:

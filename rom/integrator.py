@@ -25,6 +25,7 @@ Kernel arguments are grouped in named tuples (:data:`Structure`, :data:`Control`
 
 from __future__ import annotations
 
+import logging
 import time
 from collections import namedtuple
 from dataclasses import dataclass
@@ -33,11 +34,14 @@ import numpy as np
 from numba import njit
 
 from .aero import Prepared, stage_load, step_load
+from .interrupts import call_stoppable
 from .kinematics import Kinematics, period_samples
 from .resolution import check_memory, check_steps, substeps
 from .structure import ModalStructure, eq9_acceleration, modal_table
 
 MAX_STAGE_PHASE = 0.3  #: ω_max h per RK4 sub-step
+
+log = logging.getLogger(__name__)
 
 #: The retained modes: modes (n, 8) the table of rom.structure.modal_table (ω, ζ, a, b); added_mass
 #: M_a and inverse_mass (I + M_a)⁻¹ (n, n); q_limit (n,) |q_k| beyond which the wing deflects more
@@ -49,8 +53,10 @@ Structure = namedtuple("Structure", ["modes", "added_mass", "inverse_mass", "q_l
 #: hooks see first (0 from rest; a warm start continues its neighbour's count, :class:`WarmStart`)
 #: and previous (n_steps, n), the q samples the first wingbeat's change is measured against (zeros
 #: from rest; a warm start's predicted periodic orbit).
+#: abort (1,) int64: set to 1 from outside (an interruption, :func:`rom.interrupts.call_stoppable`),
+#: the loop returns at the start of its next output step.
 Control = namedtuple("Control", ["n_steps", "n_sub", "h", "kinematics", "min_wingbeats", "max_wingbeats",
-                                 "tolerance", "q0", "dq0", "start_step", "previous"])
+                                 "tolerance", "q0", "dq0", "start_step", "previous", "abort"])
 #: Outputs (last wingbeat): q, dq, Q (n_steps, n); loads (n_steps, 6) force and moment about O;
 #: changes (max_wingbeats,) relative change of q per wingbeat; final (2, n) q and q̇ at the end of
 #: the last wingbeat (the start of the next: what a warm start continues from).
@@ -156,12 +162,13 @@ def _integrate(s, c, kernel, state, hist):
     """The coupled loop over wingbeats (module docstring). s: Structure, c: Control, kernel and
     state: the aerodynamic model's, hist: History (written). Returns (wingbeats run, status, step,
     mode): status 0 converged or count reached, 1 non-finite, 2 runaway deflection, 3 tolerance not
-    reached."""
+    reached, 4 aborted (``c.abort[0]`` set: checked at the start of every output step)."""
     # every field taken out of its tuple once: compiled code pays a reference count for each
     # array it takes out of a tuple, which at every RK4 stage would cost more than DBET itself
     modes, added_mass, inverse_mass, q_limit = s.modes, s.added_mass, s.inverse_mass, s.q_limit
     n_steps, n_sub, h, kin = c.n_steps, c.n_sub, c.h, c.kinematics
     hist_q, hist_dq, hist_Q, hist_loads, changes, final = hist.q, hist.dq, hist.Q, hist.loads, hist.changes, hist.final
+    abort = c.abort
     nm = modes.shape[0]
     n_k = 2 * n_sub * n_steps
     q = c.q0.copy()
@@ -190,6 +197,8 @@ def _integrate(s, c, kernel, state, hist):
     step = c.start_step
     for wb in range(c.max_wingbeats):
         for i in range(n_steps):
+            if abort[0] != 0:
+                return wb, 4, i, 0
             k0 = 2 * n_sub * i
             for m in range(nm):
                 G[m] = 0.0
@@ -244,9 +253,10 @@ def _integrate(s, c, kernel, state, hist):
 
 
 #: The loop, compiled once per aerodynamic model: cached on disk for the package's own models,
-#: compiled in each process for others (rom.aero.AeroModel.cacheable).
-integrate = njit(cache=True)(_integrate)
-integrate_uncached = njit(_integrate)
+#: compiled in each process for others (rom.aero.AeroModel.cacheable). Without the GIL, so that the
+#: main thread receives signals while it runs on a worker thread (rom.interrupts.call_stoppable).
+integrate = njit(cache=True, nogil=True)(_integrate)
+integrate_uncached = njit(nogil=True)(_integrate)
 
 
 @dataclass(frozen=True, eq=False)
@@ -342,12 +352,14 @@ def run_loop(setup: FlightSetup, prepared: Prepared, cache: bool = True, model: 
         q0, dq0, step0 = np.array(start.q, dtype=float), np.array(start.dq, dtype=float), int(start.step)
         previous = np.ascontiguousarray(start.orbit, dtype=float)
         min_wb = min(min_wb, WARM_MIN_WINGBEATS)
-    c = Control(n_steps, setup.n_sub, setup.h, kin, min_wb, setup.max_wb, setup.tol, q0, dq0, step0, previous)
+    abort = np.zeros(1, dtype=np.int64)
+    c = Control(n_steps, setup.n_sub, setup.h, kin, min_wb, setup.max_wb, setup.tol, q0, dq0, step0, previous, abort)
     hist = History(np.zeros((n_steps, nm)), np.zeros((n_steps, nm)), np.zeros((n_steps, nm)),
                    np.zeros((n_steps, 6)), np.zeros(setup.max_wb), np.zeros((2, nm)))
     t0 = time.perf_counter()
     loop = integrate if cache else integrate_uncached
-    run, status, step, mode = loop(s, c, prepared.kernel, prepared.state, hist)
+    log.info("flight loop: up to %d wingbeats of %d steps (%s)", setup.max_wb, n_steps, model or "model")
+    run, status, step, mode = call_stoppable(loop, (s, c, prepared.kernel, prepared.state, hist), abort)
     seconds = time.perf_counter() - t0
     final = _final_state(model, n_steps, hist, prepared.state, step0 + int(run) * n_steps) \
         if warm_start and status in (0, 3) else None

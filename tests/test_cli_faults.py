@@ -265,7 +265,7 @@ class ResumeLater(KeyboardInterrupt):
 
 
 @pytest.mark.parametrize("exc, expected", [
-    (KeyboardInterrupt(), "flapwing: interrupted"),
+    (KeyboardInterrupt(), "flapwing: interrupted: {out} was not written (nothing changed there)"),
     (ResumeLater("interrupted after 3 of 8 cases; run the same command again to resume"),
      "flapwing: interrupted after 3 of 8 cases; run the same command again to resume"),
 ])
@@ -275,7 +275,7 @@ def test_keyboard_interrupt(capsys, tmp_path, model_file, monkeypatch, exc, expe
 
     monkeypatch.setattr(modal, "load", interrupted)
     code, out, err = run(capsys, "fly", model_file, "-o", tmp_path / "f")
-    assert code == 130 and err == expected + "\n" and out == ""
+    assert code == 130 and err == expected.format(out=tmp_path / "f") + "\n" and out == ""
 
 
 def test_option_errors_are_one_line(capsys, tmp_path):

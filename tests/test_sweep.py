@@ -6,11 +6,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from gate_model import wait_for
 
 from flapwing import meshes
 from flapwing import modal
@@ -139,28 +139,34 @@ def test_corrupt_partial_and_missing_records_are_redone(tmp_path):
     assert_same_table(rows_but_seconds(again.results), first_table)
 
 
-def test_resume_after_a_kill_loses_nothing(tmp_path):
+def test_resume_after_a_kill_loses_nothing(tmp_path, gate):
     """Kill a sweep process mid-run (SIGKILL), then run it again in the same folder: the records
-    written before the kill are kept as they are and only the missing cases run."""
-    spec = {"base": {"steps_per_wingbeat": 3000, "tolerance": 1e-9}, "grid": {"f1_hz": list(range(30, 70, 2))}}
+    written before the kill are kept as they are and only the missing cases run. The cases fly the
+    gate model (tests/gate_model.py): three are let through, the kill comes while the fourth waits."""
+    spec = {"base": {"model": "gate", "steps_per_wingbeat": 200, "tolerance": 1e-9},
+            "grid": {"f1_hz": list(range(30, 70, 2))}}
     spec_file = tmp_path / "spec.json"
     spec_file.write_text(json.dumps(spec))
     folder = tmp_path / "out"
     cmd = [sys.executable, "-m", "flapwing.rom.cli", "sweep", str(spec_file), "-o", str(folder), "--workers", "1", "--json"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ})
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((folder / "cases").glob("*.json"))) < 3:
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=gate.env)
+    try:
+        for n in range(3):
+            gate.release(gate.wait_waiting(1)[0])
+            wait_for(lambda: len(list((folder / "cases").glob("*.json"))) > n, 120, f"record {n + 1}")
+        gate.wait_waiting(1)  # the fourth case is inside its flight
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
     kept = {p.name: p.stat().st_mtime_ns for p in (folder / "cases").glob("*.json")}
-    assert 3 <= len(kept) < 20, "the kill should land mid-sweep"
+    assert len(kept) == 3
     assert all(read_record(folder / "cases" / n, n.removesuffix(".json")) is not None for n in kept)  # none torn
     # the kill may tear a temporary file (`<id>.<pid>.tmp`, renamed to `<id>.json` once written);
     # leave one torn for sure, of a case not yet done: it must be harmless
     missing = [i for i in map(case_id, expand(spec)) if f"{i}.json" not in kept]
     (folder / "cases" / f"{missing[0]}.{proc.pid}.tmp").write_text('{"format": "flapwing-sweep", "id": "')
     torn = [p.name.split(".")[0] for p in (folder / "cases").glob("*.tmp")]
+    gate.open()
     summary = run_sweep(spec, folder, workers=1, progress=False)
     assert summary.cases == 20 and summary.completed == 20 and summary.skipped == len(kept)
     assert {n: (folder / "cases" / n).stat().st_mtime_ns for n in kept} == kept

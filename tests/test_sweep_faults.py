@@ -1,5 +1,9 @@
 """Sweeps under faults: Ctrl-C and SIGTERM, a killed sweep's processes, two sweeps on one folder,
-repeated cases, damaged records and modal caches, grids too big to build."""
+repeated cases, damaged records and modal caches, grids too big to build.
+
+The interrupted, killed and locked sweeps fly the gate model (tests/gate_model.py): each case waits
+at a gate until the test releases it, so the test knows which cases are finished and which
+processes are inside one when it acts. Nothing here depends on how fast the machine is."""
 
 import csv
 import hashlib
@@ -11,11 +15,11 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 import tracemalloc
 from pathlib import Path
 
 import pytest
+from gate_model import wait_for
 
 from flapwing import modal
 from flapwing.rom.cli import main
@@ -26,19 +30,22 @@ from flapwing.rom.sweep.store import _prepare_folder
 LINUX_PROC = Path("/proc/self/stat").exists()
 needs_proc = pytest.mark.skipif(not LINUX_PROC, reason="tracks processes through /proc")
 
-#: about 0.15 s a case on one core: a sweep of a few of them outlasts its pool's start-up
-SLOW = {"steps_per_wingbeat": 20000, "wingbeats": 4, "retain": 1}
 FAST = {"steps_per_wingbeat": 200, "wingbeats": 3, "retain": 1}
+GATED = {**FAST, "model": "gate"}  #: cases that wait at the test's gate (tests/gate_model.py)
 
 
-def slow_spec(n: int) -> dict:
-    return {"base": SLOW, "grid": {"f1_hz": [30.0 + 2 * i for i in range(n)]}}
+def gated_spec(n: int) -> dict:
+    return {"base": GATED, "grid": {"f1_hz": [30.0 + 2 * i for i in range(n)]}}
+
+
+def fast_spec(n: int) -> dict:
+    return {"base": FAST, "grid": {"f1_hz": [30.0 + 2 * i for i in range(n)]}}
 
 
 @pytest.fixture(scope="module")
 def wing():
     """The default wing's one-mode model, solved once: the sweeps below start with it in their cache."""
-    return modal_model_for(expand({"base": SLOW, "cases": [{}]})[0], 1)
+    return modal_model_for(expand({"base": FAST, "cases": [{}]})[0], 1)
 
 
 def seeded(folder: Path, spec: dict, wing) -> Path:
@@ -62,15 +69,6 @@ def records(folder: Path) -> dict[str, dict]:
         if r is not None:
             out[r["id"]] = r
     return out
-
-
-def wait_for(condition, timeout: float, what: str, period: float = 0.05):
-    deadline = time.monotonic() + timeout
-    while not (value := condition()):
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(period)
-    return value
 
 
 def processes() -> dict[int, tuple[int, str, str]]:
@@ -106,14 +104,14 @@ def alive(tracked: dict[int, str]) -> list[int]:
 class Sweep:
     """A `flapwing sweep SPEC -o FOLDER --json` subprocess whose descendants are tracked."""
 
-    def __init__(self, spec: dict, folder: Path, workers: int, new_session: bool = False):
+    def __init__(self, spec: dict, folder: Path, workers: int, new_session: bool = False, env: dict | None = None):
         spec_file = folder.parent / f"{folder.name}.json"
         spec_file.write_text(json.dumps(spec))
         self.folder = folder
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "flapwing.rom.cli", "sweep", str(spec_file), "-o", str(folder),
              "--workers", str(workers), "--json"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session)
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session, env=env)
         self.tracked: dict[int, str] = {}
 
     def track(self) -> int:
@@ -121,10 +119,22 @@ class Sweep:
             self.tracked.update(descendants(self.proc.pid, processes()))
         return len(records(self.folder))
 
-    def wait_for_records(self, n: int, timeout: float = 90.0, processes: int = 0) -> None:
-        """Until ``n`` records are written and ``processes`` descendants were seen."""
-        wait_for(lambda: self.track() >= n and len(self.tracked) >= processes, timeout,
-                 f"{n} records in {self.folder} and {processes} processes")
+    def wait_for_records(self, n: int, timeout: float = 120.0) -> None:
+        """Until ``n`` records are written (and the processes seen meanwhile tracked)."""
+        wait_for(lambda: self.track() >= n, timeout, f"{n} records in {self.folder}")
+
+    def start_workers(self, gate, workers: int) -> list[str]:
+        """Release the first case (it runs in the sweep's own process), wait for its record, then
+        for ``workers`` pool workers each waiting at the gate inside a case: 1 case done, the
+        others held. Returns the workers' tickets."""
+        first = gate.wait_waiting(1)
+        assert len(first) == 1 and gate.pid(first[0]) == self.proc.pid, first
+        gate.release(first[0])
+        self.wait_for_records(1)
+        held = wait_for(lambda: len(w := gate.waiting()) >= workers and w, 120, f"{workers} workers at the gate")
+        self.track()
+        assert len(held) == workers and self.proc.pid not in map(gate.pid, held), held
+        return held
 
     def __enter__(self):
         return self
@@ -148,47 +158,78 @@ class Sweep:
 # ------------------------------------------------------------------------------------ interrupts
 
 @needs_proc
-@pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGINT, False), (signal.SIGTERM, False)],
-                         ids=["ctrl-c-to-group", "sigint-to-main", "sigterm-to-main"])
-def test_an_interrupted_sweep_stops_at_once_and_keeps_what_is_done(tmp_path, wing, sig, group):
-    """Ctrl-C (to the whole process group, or to the sweep's process only) or SIGTERM: the sweep
-    stops within seconds, no worker is left, nothing more is computed, every finished case is kept
-    and in results.csv (the others `pending`), one line on stderr, exit status 130; again resumes."""
-    spec = slow_spec(10)
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGINT, False), (signal.SIGTERM, False),
+                                        (signal.SIGTERM, True)],
+                         ids=["ctrl-c-to-group", "sigint-to-main", "sigterm-to-main", "sigterm-to-group"])
+def test_an_interrupted_sweep_stops_at_once_and_keeps_what_is_done(tmp_path, wing, gate, sig, group):
+    """Ctrl-C (to the whole process group, or to the sweep's process only) or SIGTERM, while two
+    workers are inside a case that would never end: the sweep stops, no worker is left, nothing more
+    is computed, the finished case is kept and in results.csv (the others `pending`), one line on
+    stderr, exit status 130 (SIGINT) or 143 (SIGTERM); again resumes. (A sweep that did not stop
+    its workers would hang here: they wait at the gate for ever.)"""
+    spec = gated_spec(10)
     folder = seeded(tmp_path / "out", spec, wing)
-    with Sweep(spec, folder, workers=2, new_session=group) as sweep:
-        sweep.wait_for_records(1, processes=4)  # a resource tracker, a fork server, two busy workers
-        t0 = time.monotonic()
+    with Sweep(spec, folder, workers=2, new_session=group, env=gate.env) as sweep:
+        held = sweep.start_workers(gate, 2)
         if group:
             os.killpg(sweep.proc.pid, sig)
         else:
             os.kill(sweep.proc.pid, sig)
-        out, err = sweep.communicate(timeout=30)
-        assert time.monotonic() - t0 < 10, "the sweep should stop within a few seconds"
-        assert sweep.proc.returncode == 130, err
-        wait_for(lambda: not alive(sweep.tracked), 10, "the sweep's workers, fork server and resource tracker to exit")
-    done = records(folder)
-    assert 1 <= len(done) < 10, "the interrupt should land mid-sweep"
+        out, err = sweep.communicate(timeout=120)
+        assert sweep.proc.returncode == 128 + sig, err
+        wait_for(lambda: not alive(sweep.tracked), 120, "the sweep's workers, fork server and resource tracker to exit")
+    assert set(map(gate.pid, held)) <= set(sweep.tracked)  # the workers were among the processes that exited
+    done = records(folder)  # every process of the sweep has exited: this is final
+    assert len(done) == 1
     how = "stopped by SIGTERM" if sig == signal.SIGTERM else "interrupted"
-    line = (f"flapwing: sweep {how}: {len(done)} of 10 cases done ({folder / 'results.csv'} has them); "
+    line = (f"flapwing: sweep {how}: 1 of 10 cases done ({folder / 'results.csv'} has them); "
             "run the same command again to resume")
     assert err.splitlines() == [line] and out == ""
-    time.sleep(0.5)
-    assert records(folder).keys() == done.keys(), "a worker went on after the sweep stopped"
     table = rows(folder / "results.csv")
     ids = [case_id(c) for c in expand(spec)]
     assert [r["case_id"] for r in table] == ids  # one row per case, in order
     assert {r["case_id"] for r in table if r["status"] == "ok"} == set(done)
     assert all(r["status"] == "pending" and r["mean_lift_n"] == "" for r in table if r["case_id"] not in done)
-    if group:  # the same sweep again finishes what is missing, and only that
+    if group and sig == signal.SIGINT:  # the same sweep again finishes what is missing, and only that
         stamps = {i: (folder / "cases" / f"{i}.json").stat().st_mtime_ns for i in done}
+        gate.open()
         s = run_sweep(spec, folder, workers=1, progress=False)
-        assert (s.cases, s.completed, s.skipped) == (10, 10, len(done))
+        assert (s.cases, s.completed, s.skipped) == (10, 10, 1)
         assert {i: (folder / "cases" / f"{i}.json").stat().st_mtime_ns for i in done} == stamps
         assert [r["status"] for r in rows(s.results)] == ["ok"] * 10
 
 
-def test_sigterm_in_process_raises_sweep_interrupted_and_restores_the_handler(tmp_path, wing):
+@needs_proc
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_a_sweep_interrupted_while_it_starts_says_one_line(tmp_path, sig):
+    """The signal to the whole process group while the fork server is still importing (it is
+    started with SIGINT ignored): one line, no traceback of any process, exit 130 or 143."""
+    spec = fast_spec(4)
+    folder = tmp_path / "out"
+    with Sweep(spec, folder, workers=2, new_session=True) as sweep:
+        def fork_server():
+            sweep.track()
+            return [p for p in sweep.tracked if b"forkserver" in _cmdline(p)]
+
+        wait_for(fork_server, 120, "the fork server to start")
+        os.killpg(sweep.proc.pid, sig)
+        out, err = sweep.communicate(timeout=120)
+        wait_for(lambda: not alive(sweep.tracked), 120, "the sweep's processes to exit")
+    assert sweep.proc.returncode == 128 + sig, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and out == "", err
+    how = "stopped by SIGTERM" if sig == signal.SIGTERM else "interrupted"
+    assert err.startswith(f"flapwing: sweep {how}: 0 of 4 cases done"), err
+
+
+def _cmdline(pid: int) -> bytes:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return f.read()
+    except OSError:
+        return b""
+
+
+def test_sigterm_in_process_raises_sweep_interrupted_and_restores_the_handler(tmp_path, wing, gate):
     """The API: SweepInterrupted (a KeyboardInterrupt) after the table is written; the previous SIGTERM
     handler is back afterwards; the folder is unlocked and resumes."""
     late = []
@@ -197,54 +238,61 @@ def test_sigterm_in_process_raises_sweep_interrupted_and_restores_the_handler(tm
         late.append(1)
 
     previous = signal.signal(signal.SIGTERM, mine)
-    spec = slow_spec(30)
+    spec = gated_spec(30)
     folder = seeded(tmp_path / "out", spec, wing)
-    done_before = threading.Event()
+    sent = threading.Event()
 
-    def terminate_when_started():
-        wait_for(lambda: len(list((folder / "cases").glob("*.json"))) >= 2, 60, "2 records")
-        done_before.set()
+    def release_two_then_terminate():  # the third case is at the gate when SIGTERM comes
+        for _ in range(2):
+            gate.release(gate.wait_waiting(1)[0])
+        wait_for(lambda: len(list((folder / "cases").glob("*.json"))) >= 2 and gate.waiting(), 120,
+                 "2 records and the third case at the gate")
+        sent.set()
         os.kill(os.getpid(), signal.SIGTERM)
 
-    killer = threading.Thread(target=terminate_when_started, daemon=True)
+    killer = threading.Thread(target=release_two_then_terminate, daemon=True)
     killer.start()
     try:
         with pytest.raises(SweepInterrupted) as info:
             run_sweep(spec, folder, workers=1, progress=False)
-        killer.join(5)
+        killer.join(120)
         handler_after = signal.getsignal(signal.SIGTERM)
     finally:
         signal.signal(signal.SIGTERM, previous)
-    assert done_before.is_set() and not late
+    assert sent.is_set() and not late
     assert isinstance(info.value, KeyboardInterrupt) and handler_after is mine
+    assert info.value.signum == signal.SIGTERM
     done = records(folder)
-    assert str(info.value).startswith(f"sweep stopped by SIGTERM: {len(done)} of 30 cases done")
-    assert (info.value.done, info.value.cases) == (len(done), 30)
+    assert len(done) == 2
+    assert str(info.value).startswith("sweep stopped by SIGTERM: 2 of 30 cases done")
+    assert (info.value.done, info.value.cases) == (2, 30)
     statuses = [r["status"] for r in rows(folder / "results.csv")]
-    assert statuses.count("ok") == len(done) and statuses.count("pending") == 30 - len(done)
+    assert statuses.count("ok") == 2 and statuses.count("pending") == 28
     with pytest.raises(ValueError, match="holds a different sweep"):  # unlocked: it gets as far as the manifest
-        run_sweep(slow_spec(2), folder, workers=1, progress=False)
+        run_sweep(gated_spec(2), folder, workers=1, progress=False)
 
 
 # ------------------------------------------------------------------------------------ killed sweeps
 
 @needs_proc
-def test_a_killed_sweep_leaves_no_process_and_resumes_every_case_once(tmp_path, wing):
-    """SIGKILL the sweep's process: its workers notice and exit, then the fork server and the resource
-    tracker; nothing more is written; the same sweep again completes every case exactly once."""
-    spec = slow_spec(10)
+def test_a_killed_sweep_leaves_no_process_and_resumes_every_case_once(tmp_path, wing, gate):
+    """SIGKILL the sweep's process while two workers are inside a case: the workers notice and exit,
+    then the fork server and the resource tracker, which cleans up without a warning; nothing more is
+    written; the same sweep again completes every case exactly once."""
+    spec = gated_spec(10)
     folder = seeded(tmp_path / "out", spec, wing)
-    with Sweep(spec, folder, workers=2) as sweep:
-        sweep.wait_for_records(1, processes=4)  # a resource tracker, a fork server, two busy workers
+    with Sweep(spec, folder, workers=2, env=gate.env) as sweep:
+        sweep.start_workers(gate, 2)
         os.kill(sweep.proc.pid, signal.SIGKILL)
-        sweep.proc.wait()
-        wait_for(lambda: not alive(sweep.tracked), 10, f"the killed sweep's processes {sorted(sweep.tracked)} to exit")
+        out, err = sweep.communicate(timeout=120)  # stderr closes once the last process holding it is gone
+        wait_for(lambda: not alive(sweep.tracked), 120, f"the killed sweep's processes {sorted(sweep.tracked)} to exit")
+    assert sweep.proc.returncode == -signal.SIGKILL
+    assert out == "" and err == "", err  # nothing from the workers or the tracker ("leaked semaphore")
     kept = records(folder)
-    assert 1 <= len(kept) < 10, "the kill should land mid-sweep"
-    time.sleep(0.5)
-    assert records(folder).keys() == kept.keys()
+    assert len(kept) == 1
+    gate.open()
     s = run_sweep(spec, folder, workers=1, progress=False)
-    assert (s.cases, s.completed, s.skipped) == (10, 10, len(kept))
+    assert (s.cases, s.completed, s.skipped) == (10, 10, 1)
     ids = [r["case_id"] for r in rows(s.results)]
     assert ids == [case_id(c) for c in expand(spec)] and len(set(ids)) == 10
     assert {p.name for p in (folder / "cases").glob("*.json")} == {f"{i}.json" for i in ids}
@@ -252,11 +300,11 @@ def test_a_killed_sweep_leaves_no_process_and_resumes_every_case_once(tmp_path, 
 
 # ------------------------------------------------------------------------------------ the lock
 
-def test_a_second_sweep_on_a_running_folder_is_refused(tmp_path, capsys, wing):
-    spec = slow_spec(30)
+def test_a_second_sweep_on_a_running_folder_is_refused(tmp_path, capsys, wing, gate):
+    spec = gated_spec(30)
     folder = seeded(tmp_path / "out", spec, wing)
-    with Sweep(spec, folder, workers=1) as sweep:
-        sweep.wait_for_records(1)
+    with Sweep(spec, folder, workers=1, env=gate.env) as sweep:
+        gate.wait_waiting(1)  # the running sweep holds the lock while its first case waits
         reason = f"another sweep is running in {folder} (pid {sweep.proc.pid})"
         with pytest.raises(SweepBusy, match=reason.replace("(", r"\(").replace(")", r"\)")):
             run_sweep(spec, folder, workers=1, progress=False)
@@ -267,13 +315,13 @@ def test_a_second_sweep_on_a_running_folder_is_refused(tmp_path, capsys, wing):
     # (killed on leaving the block)
     # the kernel freed the lock of the killed process: the next sweep gets as far as the manifest
     with pytest.raises(ValueError, match="holds a different sweep"):
-        run_sweep(slow_spec(2), folder, workers=1, progress=False)
+        run_sweep(gated_spec(2), folder, workers=1, progress=False)
 
 
 def test_two_sweeps_started_together_on_a_fresh_folder_one_runs(tmp_path):
-    spec, folder = slow_spec(12), tmp_path / "out"
+    spec, folder = fast_spec(12), tmp_path / "out"
     with Sweep(spec, folder, workers=1) as a, Sweep(spec, folder, workers=1) as b:
-        (out_a, err_a), (out_b, err_b) = a.communicate(timeout=120), b.communicate(timeout=120)
+        (out_a, err_a), (out_b, err_b) = a.communicate(timeout=300), b.communicate(timeout=300)
     codes = sorted([a.proc.returncode, b.proc.returncode])
     assert codes == [0, 2], (err_a, err_b)
     winner, (out, _), (_, err) = (a, (out_a, err_a), (out_b, err_b)) if a.proc.returncode == 0 else \

@@ -3,15 +3,14 @@ the table; stop cleanly on Ctrl-C or SIGTERM."""
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
 import signal
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..interrupts import describe, signal_of, stop_on_signals
 from .cases import MAX_CASES, _structural_key, case_id, expand
 from .executors import _run_dask, _run_local, run_chunk
 from .pools import start_server
@@ -25,43 +24,13 @@ class SweepInterrupted(KeyboardInterrupt):
     table written; ``str()`` is the one line to show. A KeyboardInterrupt, so that code that
     does not know sweeps still treats it as the user's interrupt (exit status 130)."""
 
-    def __init__(self, message: str, done: int = 0, cases: int = 0, folder: str = ""):
+    def __init__(self, message: str, done: int = 0, cases: int = 0, folder: str = "",
+                 signum: int = signal.SIGINT):
         super().__init__(message)  # args == (message,): copies and pickles rebuild it from that
-        self.done, self.cases, self.folder = done, cases, folder
+        self.done, self.cases, self.folder, self.signum = done, cases, folder, signal.Signals(signum)
 
     def __str__(self) -> str:
         return self.args[0]
-
-
-@contextlib.contextmanager
-def _interrupts():
-    """While a sweep runs: SIGTERM raises KeyboardInterrupt, as Ctrl-C does, and only the first
-    of either does (a second Ctrl-C must not break the clean-up); the previous handlers come back
-    after. Signal handlers belong to the main thread: elsewhere nothing changes."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    stopping = []
-
-    def interrupt(signum, frame):
-        if not stopping:
-            stopping.append(signum)
-            raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    # Ctrl-C only where Python's default handler is in place (not where it is ignored, as for
-    # `nohup cmd &`, nor over the application's own); SIGTERM unless it is ignored (or not Python's)
-    previous = {}
-    for sig, takes_over in ((signal.SIGINT, lambda h: h is signal.default_int_handler),
-                            (signal.SIGTERM, lambda h: h is not None and h is not signal.SIG_IGN)):
-        old = signal.getsignal(sig)
-        if takes_over(old):
-            previous[sig] = old
-            signal.signal(sig, interrupt)
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
 
 
 @dataclass(frozen=True)
@@ -114,7 +83,7 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
     ids = [case_id(c) for c in cases]
     done: dict[str, dict] = {}
     prepared = False
-    with _interrupts(), _folder_lock(folder):
+    with stop_on_signals(), _folder_lock(folder):
         try:
             _prepare_folder(folder, cases, ids)
             prepared = True
@@ -164,7 +133,6 @@ def _interrupted(exc: KeyboardInterrupt, folder: Path, cases: list[dict], ids: l
         done = {**done, **read_records(folder, cases, ids, skip=done)}
         n_done = len(done)
         write_table(folder, [done.get(i) or pending_record(c, i) for c, i in zip(cases, ids)])
-    how = "stopped by SIGTERM" if exc.args == ("SIGTERM",) else "interrupted"
     where = f"{folder / 'results.csv'} has them" if prepared else "nothing written yet"
-    return SweepInterrupted(f"sweep {how}: {n_done} of {len(cases)} cases done ({where}); "
-                            "run the same command again to resume", n_done, len(cases), str(folder))
+    return SweepInterrupted(f"sweep {describe(exc)}: {n_done} of {len(cases)} cases done ({where}); "
+                            "run the same command again to resume", n_done, len(cases), str(folder), signal_of(exc))

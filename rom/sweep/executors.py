@@ -19,7 +19,7 @@ from pathlib import Path
 from ..config import OPTIONS
 from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .continuation import Continuation, order_cases
-from .pools import pool_context
+from .pools import pool_context, stop_pool
 from .store import FORMAT, write_record
 
 log = logging.getLogger(__package__)
@@ -252,25 +252,10 @@ def _run_local(models, todo, folder: Path, workers: int, progress, animate=None)
                 out += records
                 bar.update(len(records))
         except BaseException:  # an interrupt (or a failure): queued chunks never start, running ones stop
-            _stop_pool(pool)
+            stop_pool(pool)
             raise
         pool.shutdown()
     return out
-
-
-def _stop_pool(pool, grace: float = 2.0) -> None:
-    """Cancel the queued chunks and end the pool's processes now (SIGTERM, then SIGKILL after
-    ``grace`` seconds); their finished cases are on disk, a case cut short is simply not."""
-    processes = list((pool._processes or {}).values())  # shutdown() forgets them
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in processes:
-        p.terminate()
-    deadline = time.monotonic() + grace
-    for p in processes:
-        p.join(max(0.0, deadline - time.monotonic()))
-        if p.is_alive():
-            p.kill()
-            p.join(1.0)
 
 
 def _run_dask(models, todo, folder: Path, scheduler: str, progress, animate=None) -> list[dict]:

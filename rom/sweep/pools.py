@@ -10,6 +10,7 @@ start-up. Where the platform has no fork server the pools spawn (each worker imp
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 
 #: Modules the fork server imports before forking workers; the last flies one tiny DBET case
 #: (:mod:`.warmup`), so workers start with the DBET loop loaded from numba's cache.
@@ -27,10 +28,59 @@ def pool_context():
 
 def start_server() -> None:
     """Start the fork server now, in the background (no-op where there is none, or once running):
-    the first pool then forks its workers without waiting for the imports."""
+    the first pool then forks its workers without waiting for the imports.
+
+    The server is started with SIGINT ignored: it inherits that from its first instruction on, so
+    a Ctrl-C to the process group during its imports (before multiprocessing's own code ignores
+    SIGINT there) prints no traceback of it, and its workers start with SIGINT ignored too (the
+    sweep's process stops them). SIGTERM keeps its default action: it ends a worker at once. The
+    resource tracker is started first (multiprocessing blocks both signals while it spawns it)."""
     if "forkserver" not in mp.get_all_start_methods():
         return
     pool_context()
-    from multiprocessing import forkserver
+    import signal
+    import threading
+    from multiprocessing import forkserver, resource_tracker
 
-    forkserver.ensure_running()
+    quiet_resource_tracker()
+    resource_tracker.ensure_running()
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+#: The warning filter for the resource tracker's report of semaphores it unlinks at its exit.
+TRACKER_FILTER = "ignore:resource_tracker:UserWarning"
+
+
+def quiet_resource_tracker() -> None:
+    """Let the resource tracker clean up without a warning: when a sweep's process is killed outright
+    (SIGKILL), the named semaphores of its pools are still registered, and the tracker unlinks them
+    once the last worker has exited, which is its job, but it also warns of "leaked semaphore objects"
+    on the user's terminal. The tracker is a separate interpreter started with this process's
+    ``-W`` options (``sys.warnoptions``): this adds one that silences only messages starting with
+    "resource_tracker" (the tracker's own), before the tracker starts."""
+    import sys
+
+    if TRACKER_FILTER not in sys.warnoptions:
+        sys.warnoptions.append(TRACKER_FILTER)
+
+
+def stop_pool(pool, grace: float = 2.0) -> None:
+    """Cancel the queued tasks of a ProcessPoolExecutor and end its processes now (SIGTERM, then
+    SIGKILL after ``grace`` seconds): what they finished is on disk, a task cut short is simply not."""
+    processes = list((pool._processes or {}).values())  # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.terminate()
+    deadline = time.monotonic() + grace
+    for p in processes:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)

@@ -266,7 +266,7 @@ def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
     once, keeping the wings already cached."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .pools import pool_context
+    from .pools import pool_context, stop_pool
 
     ctx = pool_context()
     log.info("solving %d wings on %d processes", len(missing), workers)
@@ -276,14 +276,7 @@ def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
         futures = {key: pool.submit(_solve, case, n_modes, str(path)) for key, (case, path) in missing.items()}
         out = {key: f.result() for key, f in futures.items()}
     except BaseException:
-        processes = list((pool._processes or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
-            p.terminate()
-        for p in processes:
-            p.join(2.0)
-            if p.is_alive():
-                p.kill()
+        stop_pool(pool)
         raise
     pool.shutdown()
     return out
