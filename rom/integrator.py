@@ -253,8 +253,8 @@ def _integrate(s, c, kernel, state, hist):
 
 
 #: The loop, compiled once per aerodynamic model: cached on disk for the package's own models,
-#: compiled in each process for others (rom.aero.AeroModel.cacheable). Without the GIL, so that the
-#: main thread receives signals while it runs on a worker thread (rom.interrupts.call_stoppable).
+#: compiled in each process for others (rom.aero.AeroModel.cacheable). Without the GIL, so that a
+#: signal's watcher thread can set its abort flag while it runs (rom.interrupts.call_stoppable).
 integrate = njit(cache=True, nogil=True)(_integrate)
 integrate_uncached = njit(nogil=True)(_integrate)
 

@@ -9,10 +9,11 @@ folder stays behind). Two pieces make every long run stoppable:
   ``finally`` blocks and context managers clean up; later signals are ignored so that the clean-up
   itself is not broken by a second Ctrl-C. A SIGINT that is ignored (``nohup``), or taken over by the
   application, is left alone.
-* :func:`call_stoppable`: compiled loops (numba) hold the thread they run on until they return, so
-  a signal would wait for the whole flight. The loop runs on a worker thread without the GIL and
-  polls a one-element ``abort`` array once per step; the main thread waits, receives the signal,
-  sets ``abort`` and waits for the loop to return (within one step), then raises.
+* :func:`call_stoppable`: compiled loops (numba) hold the thread they run on until they return, and
+  Python runs its signal handlers only between bytecodes, so a signal would wait for the whole
+  flight. The loop releases the GIL and polls a one-element ``abort`` array once per step; a
+  watcher thread, woken by the byte Python's C-level handler writes to the wakeup descriptor the
+  moment a signal arrives, sets ``abort``; the loop returns within one step and the handler raises.
 
 The CLI (:func:`rom.cli.main`) maps the exception to its exit status with :func:`exit_status`:
 130 for SIGINT, 143 for SIGTERM, as a shell reports a process killed by them.
@@ -21,6 +22,7 @@ The CLI (:func:`rom.cli.main`) maps the exception to its exit status with :func:
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 
@@ -97,40 +99,76 @@ def stop_on_signals():
             signal.signal(sig, old)
 
 
+class _Watcher:
+    """A daemon thread that reads the signal numbers Python's C-level handler writes to the wakeup
+    file descriptor (:func:`signal.set_wakeup_fd`), at the moment a signal arrives, whatever the main
+    thread is doing, and sets the running loop's ``abort`` flag for SIGINT and SIGTERM. It runs
+    while the main thread is inside compiled code that released the GIL."""
+
+    def __init__(self):
+        self.read_fd, self.write_fd = os.pipe()
+        os.set_blocking(self.write_fd, False)  # set_wakeup_fd needs a non-blocking descriptor
+        self.abort = None  #: the running loop's flag, or None between loops
+        self.signum = 0  #: the signal that set it
+        threading.Thread(target=self._run, name="flapwing-signal-watcher", daemon=True).start()
+
+    def _run(self) -> None:
+        while True:
+            for signum in os.read(self.read_fd, 64):
+                abort = self.abort
+                if signum in (signal.SIGINT, signal.SIGTERM) and abort is not None:
+                    self.signum = signum
+                    abort[0] = 1
+
+    def arm(self) -> int | None:
+        """Make this process's wakeup descriptor ours; the previous one, to restore, unless there was none."""
+        old = signal.set_wakeup_fd(self.write_fd, warn_on_full_buffer=False)
+        return None if old in (-1, self.write_fd) else old
+
+
+_WATCHER: list[_Watcher] = []
+
+
+def _forget_watcher() -> None:
+    """In a forked child (a fork server's worker): the watcher thread did not come along; its own
+    is started when the child first needs one."""
+    if _WATCHER:
+        old = _WATCHER.pop()
+        try:
+            signal.set_wakeup_fd(-1)
+        except ValueError:  # forked from another thread than the main one
+            return
+        for fd in (old.read_fd, old.write_fd):
+            os.close(fd)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_watcher)
+
+
 def call_stoppable(func, args: tuple, abort):
     """``func(*args)`` for a compiled loop (``nogil=True``) that returns soon after ``abort[0]`` is set
     to 1; ``abort``: a one-element integer array among ``args``.
 
-    In the main thread the loop runs on a worker thread (with this thread's numba thread count) and
-    this thread waits for it: an interruption (KeyboardInterrupt, :class:`Terminated`) sets
-    ``abort``, waits for the loop to return and is raised again; an exception of the loop is raised
-    here. Elsewhere (no signals arrive there) ``func`` runs in the calling thread."""
-    if threading.current_thread() is not threading.main_thread():
+    In the main thread of a POSIX process the loop runs here while :class:`_Watcher` sets ``abort``
+    when SIGINT or SIGTERM arrives (Python's handler for it then raises as the loop returns: a
+    KeyboardInterrupt, or :class:`Terminated` under :func:`stop_on_signals`). A signal with no Python
+    handler (an ignored SIGINT, a default SIGTERM) does not reach the watcher and keeps its meaning.
+    Elsewhere ``func`` runs as it is (no signals arrive in other threads). The loop keeps this
+    thread's numba settings (its thread count); the cost is two system calls per call."""
+    if os.name != "posix" or threading.current_thread() is not threading.main_thread():
         return func(*args)
-    import numba
-
-    threads = numba.get_num_threads()
-    outcome: dict = {}
-
-    def run():
-        numba.set_num_threads(threads)  # numba's thread count is per thread
-        try:
-            outcome["value"] = func(*args)
-        except BaseException as exc:  # handed to the waiting thread
-            outcome["error"] = exc
-
-    worker = threading.Thread(target=run, name="flapwing-loop", daemon=True)
-    worker.start()
+    if not _WATCHER:
+        _WATCHER.append(_Watcher())
+    watcher = _WATCHER[0]
+    previous = watcher.arm()
+    watcher.abort = abort
     try:
-        worker.join()
-    except BaseException:
-        abort[0] = 1
-        while worker.is_alive():
-            try:
-                worker.join()
-            except BaseException:  # a second signal while the loop winds down: keep waiting
-                pass
-        raise
-    if "error" in outcome:
-        raise outcome["error"]
-    return outcome["value"]
+        result = func(*args)
+    finally:
+        watcher.abort = None
+        if previous is not None:  # another user's descriptor (asyncio's): theirs again
+            signal.set_wakeup_fd(previous)
+    if abort[0]:  # aborted, and Python's handler raised nothing (it ignored a repeated signal)
+        raise Terminated() if watcher.signum == signal.SIGTERM else KeyboardInterrupt("SIGINT")
+    return result

@@ -24,7 +24,7 @@ needs_posix = pytest.mark.skipif(not POSIX, reason="POSIX signals")
 
 @njit(nogil=True)
 def _spin(abort, progress, limit):
-    """Count up to ``limit`` (hours of work) unless ``abort[0]`` is set; -1 when aborted."""
+    """Count up to ``limit`` unless ``abort[0]`` is set; -1 when aborted."""
     for i in range(limit):
         if abort[0] != 0:
             return -1
@@ -45,13 +45,14 @@ def _signal_when_running(progress, sig):
 
 
 @needs_posix
-@pytest.mark.parametrize("sig, exc", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)])
+@pytest.mark.parametrize("sig, exc", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)],
+                         ids=["sigint", "sigterm"])
 def test_a_compiled_loop_stops_at_the_next_step(sig, exc):
-    """The signal arrives while the compiled loop runs on its worker thread: the main thread raises,
-    the loop sees ``abort`` and returns long before its end; the handlers are restored after."""
+    """The signal arrives while the compiled loop runs (without the GIL): its watcher sets ``abort``,
+    the loop returns long before its end and the handler raises; the handlers are restored after."""
     before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
     abort, progress = np.zeros(1, np.int64), np.zeros(1, np.int64)
-    limit = 10**13  # hours
+    limit = 2**36  # a minute or more of counting: a loop that missed the signal ends with progress == limit
     _spin(np.ones(1, np.int64), progress, 1)  # compiled before the signal thread starts
     progress[0] = 0
     with stop_on_signals():
