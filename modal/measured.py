@@ -35,6 +35,23 @@ the fitted modes, whose largest off-diagonal entry measures how far the measured
 being modes of this mass model (noise, a wrong thickness or density, unmeasured regions). Modes are
 not orthogonalised: the file flies the measured shapes.
 
+Linear independence. A measured set must hold different shapes: the model flies each as a mode of
+unit modal mass, so a shape measured twice (or one that is a combination of others) is flown twice.
+The measure is the smallest eigenvalue λ_min of the shapes' correlation matrix C (unit diagonal),
+the smallest squared norm of a combination Σ a_k φ̂_k of the unit-norm shapes with |a| = 1; for two
+shapes of correlation c, λ_min = 1 - |c|. After the fit, C = Φᵀ M Φ of the mass-normalised shapes,
+and λ_min < :data:`DEPENDENCE_BOUND` = 1e-3 is refused: a pair correlated more than 0.999 (MAC >
+0.998), or a combination that cancels to sqrt(1e-3) ≈ 3 % of the shapes' norm, the noise level of a
+scan, so that the data cannot tell the shapes apart. Realistic scans lie far from it. The FE modes of
+the default wing sampled at 200 random points with 2 % noise give λ_min ≥ 0.98 after the fit (2 or 4
+modes); at the fewest points accepted (5 per mode, 2 to 8 modes) with 2 to 5 % noise, ≥ 0.03; only
+with 20 % noise at those few points does it come down to 0.004 (the lowest of 240 such scans). At
+the points (C_jk = d_j · d_k / |d_j| |d_k|), sampled shapes are far from orthogonal even when they
+are exact modes (λ_min down to 0.005 with 5 random points per mode), so there only λ_min <
+:data:`POINT_DEPENDENCE_BOUND` = 1e-8 is refused, before the fit: a combination that cancels to 1e-4
+of the samples, below a vibrometer's noise and the 6 digits of a UFF file, i.e. shapes that the
+measurement itself gives as dependent.
+
 Frequencies and damping come from the measurement; a_k, b_k, mass, centre of mass and I_0 from the
 mesh's mass model (density and thickness), through the same code as :func:`modal.plate_modes`
 (:func:`modal.model.model_from_dofs`). The stiffness of the plate enters only the regulariser's
@@ -72,6 +89,14 @@ either
   divided by iω or -ω² first; unknown types are taken as displacement).
 
 If a file holds both 55 and 58 sets, the 55 sets (identified modes) are used.
+
+A damaged file is refused in one line naming it and the line: a CSV with a ragged row, an empty or
+non-numeric cell, NaN or inf, its header repeated, or a frequency table with another number of modes
+than the shape columns; a UFF file cut inside a dataset (pyuff would drop that dataset and read the
+rest), a dataset 15, 2411 or 55 whose records do not hold what their format says (a missing
+frequency, a node without its values, another number of values per node), 55 sets at different
+nodes, or a 58 set with another number of values than frequencies. A file cut exactly between two
+datasets is a valid file with fewer of them: it cannot be told apart.
 """
 
 from __future__ import annotations
@@ -104,6 +129,10 @@ MIN_POINTS = 10
 REGULARISATION_GRID = np.logspace(-12.0, 2.0, 169)
 #: γ of the modified GCV score (module docstring).
 GCV_GAMMA = 1.4
+#: Smallest eigenvalue of the fitted shapes' mass correlation Φᵀ M Φ accepted (module docstring).
+DEPENDENCE_BOUND = 1e-3
+#: Smallest eigenvalue of the sampled shapes' correlation accepted before the fit (module docstring).
+POINT_DEPENDENCE_BOUND = 1e-8
 UFF_SUFFIXES = (".uff", ".unv")
 
 
@@ -118,6 +147,11 @@ class MeasuredModes:
     frequencies_hz : (n_modes,) natural frequencies [Hz], > 0.
     damping_ratios : (n_modes,) viscous damping ratios ζ_k in [0, 1).
     source : where they came from (a file name), used in error messages.
+
+    Refused (ValueError, one line): non-finite values, frequencies <= 0, damping ratios outside [0, 1),
+    too few distinct points, a shape that is zero at every point, and shapes that are linearly dependent
+    at the points (smallest eigenvalue of their correlation matrix below :data:`POINT_DEPENDENCE_BOUND`;
+    module docstring).
     """
 
     points: np.ndarray
@@ -167,6 +201,10 @@ class MeasuredModes:
         zero = np.flatnonzero(np.abs(shapes).max(axis=0) == 0)
         if len(zero):
             raise ValueError(f"{src}: mode {int(zero[0]) + 1} is zero at every point")
+        dependent = _dependence(_correlation(shapes), POINT_DEPENDENCE_BOUND, np.arange(1, n_modes + 1), freq,
+                                "at the measured points")
+        if dependent:
+            raise ValueError(f"{src}: {dependent}; a measured set must be linearly independent")
         for name, arr in (("points", pts), ("shapes", shapes), ("frequencies_hz", freq), ("damping_ratios", zeta)):
             arr = np.array(arr)
             arr.setflags(write=False)
@@ -181,10 +219,69 @@ class MeasuredModes:
         return self.points.shape[0]
 
 
+def _correlation(shapes: np.ndarray) -> np.ndarray:
+    """C_jk = d_j · d_k / (|d_j| |d_k|) (n_modes, n_modes) of nonzero columns d_k of ``shapes`` (n, n_modes)."""
+    unit = shapes / np.abs(shapes).max(axis=0)  # first to O(1): no under- or overflow in the norm
+    unit = unit / np.linalg.norm(unit, axis=0)
+    return unit.T @ unit
+
+
+def _and(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} and {items[-1]}"
+
+
+def _dependence(correlation: np.ndarray, bound: float, labels: np.ndarray, frequencies_hz: np.ndarray,
+                where: str) -> str | None:
+    """What makes shapes nearly linearly dependent, from their correlation matrix (n_modes, n_modes, unit
+    diagonal): None if its smallest eigenvalue is >= ``bound``, else which modes (``labels``: their numbers,
+    ``frequencies_hz`` [Hz]) and how, ``where`` ("at the measured points") in the sentence.
+
+    The pair most alike is named when a pair alone fails the bound (1 - |c| < bound, with every mode as
+    alike to one of them); otherwise the fewest modes, taken by their weight in the eigenvector of the
+    smallest eigenvalue, whose correlation matrix fails it."""
+    C = 0.5 * (correlation + correlation.T)
+    n = C.shape[0]
+    if n < 2 or np.linalg.eigvalsh(C)[0] >= bound:
+        return None
+
+    def modes(subset) -> str:
+        subset = sorted((int(i) for i in subset), key=lambda i: labels[i])
+        hz = _and([f"{frequencies_hz[i]:.4g}" for i in subset])
+        return f"modes {_and([str(int(labels[i])) for i in subset])} ({hz} Hz)"
+
+    alike = np.abs(C) > 1.0 - bound
+    np.fill_diagonal(alike, False)
+    if alike.any():
+        j, k = np.unravel_index(np.argmax(np.where(alike, np.abs(C), -1.0)), C.shape)
+        group, grown = {int(j), int(k)}, True
+        while grown:  # every mode as alike as the bound to one of the group
+            more = set(np.flatnonzero(alike[sorted(group)].any(axis=0)).tolist()) - group
+            group, grown = group | more, bool(more)
+        members = sorted(group)
+        values = np.abs(C[np.ix_(members, members)][np.triu_indices(len(members), 1)])
+        spread = f"{values.min():.6g}" if f"{values.min():.6g}" == f"{values.max():.6g}" else \
+            f"{values.min():.6g} to {values.max():.6g}"
+        what = f"correlation {C[j, k]:.6g}" if len(members) == 2 else f"|correlations| {spread}"
+        return f"{modes(members)} are nearly the same shape {where} ({what})"
+    weight = np.abs(np.linalg.eigh(C)[1][:, 0])
+    ranked = np.argsort(-weight, kind="stable")
+    for m in range(3, n):
+        subset = np.sort(ranked[:m])
+        smallest = float(np.linalg.eigvalsh(C[np.ix_(subset, subset)])[0])
+        if smallest < bound:
+            break
+    else:
+        subset, smallest = np.arange(n), float(np.linalg.eigvalsh(C)[0])
+    return (f"{modes(subset)} are nearly linearly dependent {where} (smallest eigenvalue {max(smallest, 0.0):.2g} of "
+            f"their correlation matrix, at least {bound:g} needed)")
+
+
 # ------------------------------------------------------------------------------------------- readers
 
-def _csv_rows(path: str, what: str) -> tuple[list[str], np.ndarray]:
-    """Header names and the (n_rows, n_columns) numbers of a comma-separated file (``#`` comments)."""
+def _csv_rows(path: str, what: str) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Header names, the (n_rows, n_columns) numbers and the (n_rows,) line numbers (from 1) of a
+    comma-separated file (``#`` comments). Ragged rows, empty cells, words, and the header repeated
+    further down (two tables appended) are refused naming the line."""
     if os.path.isdir(path):
         raise ValueError(f"cannot read the {what} {path!r}: it is a folder")
     try:
@@ -202,14 +299,19 @@ def _csv_rows(path: str, what: str) -> tuple[list[str], np.ndarray]:
     header = [c.strip() for c in lines[0][1]]
     rows = []
     for number, row in lines[1:]:
+        if [c.strip().lower() for c in row] == [h.lower() for h in header]:
+            raise ValueError(f"{path!r} line {number} repeats the header of line {lines[0][0]}: one table per file "
+                             "(two files appended?)")
         if len(row) != len(header):
             raise ValueError(f"{path!r} line {number}: {len(row)} values, the header has {len(header)} columns")
         try:
             rows.append([float(c) for c in row])
         except ValueError:  # the file's content is not repeated (it may be private)
             column = next(i for i, c in enumerate(row) if not _is_float(c))
-            raise ValueError(f"{path!r} line {number}, column {column + 1}: not a number") from None
-    return header, np.array(rows, float).reshape(len(rows), len(header))
+            problem = "empty, every column needs a number" if not row[column].strip() else "not a number"
+            raise ValueError(f"{path!r} line {number}, column {column + 1}: {problem}") from None
+    numbers = np.array([number for number, _ in lines[1:]], int)
+    return header, np.array(rows, float).reshape(len(rows), len(header)), numbers
 
 
 def _is_float(text: str) -> bool:
@@ -220,28 +322,61 @@ def _is_float(text: str) -> bool:
         return False
 
 
-def read_frequency_table(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
-    """(frequencies [Hz], damping ratios) (n_modes,) from a CSV file with the header
-    ``frequency_hz,damping_ratio`` and one line per mode."""
-    path = os.fspath(path)
-    header, rows = _csv_rows(path, "frequency table")
+def _frequency_table(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frequencies [Hz], damping ratios, line numbers) (n_modes,) of a frequency table, each value checked."""
+    header, rows, numbers = _csv_rows(path, "frequency table")
     if [h.lower() for h in header] != ["frequency_hz", "damping_ratio"]:
         raise ValueError(f"the frequency table {path!r} must have the header 'frequency_hz,damping_ratio' (its "
                          f"first line has {len(header)} other columns)")
     if len(rows) == 0:
         raise ValueError(f"the frequency table {path!r} has no modes")
-    return rows[:, 0], rows[:, 1]
+    bad = np.argwhere(~np.isfinite(rows))
+    if len(bad):
+        k, column = map(int, bad[0])
+        name = ("frequency", "damping ratio")[column]
+        raise ValueError(f"the frequency table {path!r} line {numbers[k]}: the {name} of mode {k + 1} is not finite "
+                         f"({float(rows[k, column])})")
+    for k, (f, zeta) in enumerate(rows):
+        if f <= 0:
+            raise ValueError(f"the frequency table {path!r} line {numbers[k]}: frequency of mode {k + 1} is {f:g} Hz; "
+                             "natural frequencies must be > 0")
+        if not 0 <= zeta < 1:
+            raise ValueError(f"the frequency table {path!r} line {numbers[k]}: damping ratio of mode {k + 1} is "
+                             f"{zeta:g}; expected a ratio in [0, 1) (0.05 is 5 %)")
+    return rows[:, 0], rows[:, 1], numbers
+
+
+def read_frequency_table(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies [Hz], damping ratios) (n_modes,) from a CSV file with the header
+    ``frequency_hz,damping_ratio`` and one line per mode (frequencies > 0, ratios in [0, 1))."""
+    return _frequency_table(os.fspath(path))[:2]
 
 
 def read_csv_modes(path: str | os.PathLike, frequencies: str | os.PathLike) -> MeasuredModes:
-    """Measured modes from a shapes CSV (``x,y,w_1,...``) and a frequency table (module docstring)."""
-    path = os.fspath(path)
-    header, rows = _csv_rows(path, "mode shapes")
+    """Measured modes from a shapes CSV (``x,y,w_1,...``) and a frequency table (module docstring).
+
+    A defect is refused naming the file and its line: a ragged row, an empty or non-numeric cell, NaN
+    or inf, a repeated header, or a table with another number of modes than the shape columns."""
+    path, table = os.fspath(path), os.fspath(frequencies)
+    header, rows, numbers = _csv_rows(path, "mode shapes")
     if len(header) < 3 or [h.lower() for h in header[:2]] != ["x", "y"]:
         raise ValueError(f"the mode shapes {path!r} must have the header 'x,y,<mode 1>,...' (x, y [m], then one "
                          f"column per mode; its first line has {len(header)} columns, not starting with x,y)")
-    freq, zeta = read_frequency_table(frequencies)
-    return MeasuredModes(rows[:, :2], rows[:, 2:], freq, zeta, source=f"{path!r} with {os.fspath(frequencies)!r}")
+    bad = np.argwhere(~np.isfinite(rows))
+    if len(bad):
+        i, column = map(int, bad[0])
+        what = f"a coordinate is not finite (NaN or inf) at point {i} (from 0), {'xy'[column]}" if column < 2 else \
+            f"a mode shape value is not finite (NaN or inf) at point {i} (from 0), mode {column - 1}"
+        raise ValueError(f"{path!r} line {numbers[i]}, column {column + 1}: {what} ({len(bad)} such "
+                         f"value{'' if len(bad) == 1 else 's'})")
+    freq, zeta, table_lines = _frequency_table(table)
+    n_modes = len(header) - 2
+    if freq.size != n_modes:
+        extra = f"its line {table_lines[n_modes]} has no shape column" if freq.size > n_modes else \
+            f"shape column {freq.size + 3} ({header[freq.size + 2] or 'unnamed'}) has no line in the table"
+        raise ValueError(f"{path!r} with {table!r}: {n_modes} mode shapes but {freq.size} frequencies ({extra}): "
+                         "give one table line per shape column, in their order")
+    return MeasuredModes(rows[:, :2], rows[:, 2:], freq, zeta, source=f"{path!r} with {table!r}")
 
 
 def write_csv_modes(measured: MeasuredModes, shapes_path: str | os.PathLike,
@@ -262,20 +397,180 @@ def _pyuff():
     return pyuff
 
 
+#: The line pyuff splits a universal file at: "    -1", then the end of the line or blanks to column 80.
+_UFF_TAG = b"    -1"
+#: Dataset 55, record 8 (13-column fields): the numbers pyuff needs, by analysis type.
+_RECORD_8 = {2: ("frequency [Hz]", "modal mass", "viscous damping ratio", "hysteretic damping ratio"),
+             3: ("eigenvalue's real part", "eigenvalue's imaginary part", "modal A's real part",
+                 "modal A's imaginary part")}
+
+
+def _uff_blocks(data: bytes, path: str) -> list[tuple[int, int, int, int]]:
+    """The datasets of a universal file's bytes as pyuff splits them: (type, line of the opening ``-1``
+    (from 1), start, end byte offsets with the opening tag, without the closing one) per dataset.
+
+    pyuff pairs the ``-1`` lines in order and drops an unpaired last one with what follows it: a file
+    cut inside a dataset would be read without that dataset, silently, so an unpaired tag is refused
+    naming the dataset it opens."""
+    tags, at = [], data.find(_UFF_TAG)
+    while at != -1:
+        after = at + len(_UFF_TAG)
+        if after == len(data) or data[after] in (10, 13) or (
+                at + 80 < len(data) and data[after:at + 80] == b" " * (80 - len(_UFF_TAG))):
+            tags.append(at)
+        at = data.find(_UFF_TAG, at + 1)
+    lines, counted, previous = [], 1, 0
+    for at in tags:
+        counted += data.count(b"\n", previous, at)
+        lines.append(counted)
+        previous = at
+
+    def kind(at: int) -> int:
+        second = data[at:at + 200].splitlines()[1:2]
+        try:
+            return int(second[0][:6])
+        except (IndexError, ValueError):
+            return 0
+
+    if len(tags) % 2:
+        opened, line = tags[-1], lines[-1]
+        n_lines = data.count(b"\n") + (0 if data.endswith(b"\n") else 1)
+        if not data[opened + len(_UFF_TAG):].strip():
+            raise ValueError(f"the UFF file {path!r} ends at line {n_lines} with the opening '-1' line of a dataset "
+                             f"(line {line}) and nothing after it: truncated?")
+        opened_kind = kind(opened)
+        mode = sum(kind(tags[i]) == 55 for i in range(0, len(tags) - 1, 2)) + 1
+        raise ValueError(f"the UFF file {path!r}: dataset {opened_kind} at line {line}"
+                         f"{f' (mode {mode})' if opened_kind == 55 else ''} is truncated: the file ends at line "
+                         f"{n_lines} inside it (no closing '-1' line)")
+    return [(kind(tags[i]), lines[i], tags[i], tags[i + 1]) for i in range(0, len(tags), 2)]
+
+
+def _check_uff_block(text: str, kind: int, line: int, path: str, mode: int) -> None:
+    """Refuse a dataset 15, 2411 or 55 (``text``: from its opening ``-1`` line, decoded) whose records do
+    not hold what pyuff reads from them (it would read shifted values, or fail naming no line); ``mode``:
+    the dataset 55's number among them. Messages name the line, never repeat its text."""
+    where = f"the UFF file {path!r}: dataset {kind} at line {line}" + (f" (mode {mode})" if kind == 55 else "")
+    records = text.splitlines()
+    if kind == 15:  # one line per node: label, 3 integers, x, y, z
+        for i, record in enumerate(records[2:], 2):
+            fields = record.split()
+            if fields and (len(fields) != 7 or not all(map(_is_float, fields)) or not _is_int(fields[0])):
+                raise ValueError(f"{where}: line {line + i} is not a node record (node label, 3 integers, x, y, z: "
+                                 f"7 numbers; it has {len(fields)} field{'' if len(fields) == 1 else 's'})")
+        return
+    if kind == 2411:  # two lines per node: label and 3 integers, then x, y, z
+        first = True  # the next non-blank line is a node's record 1
+        for i, record in enumerate(records[2:], 2):
+            fields = record.replace("D", "E").replace("d", "E").split()
+            if not fields:
+                continue
+            if first and (len(fields) != 4 or not all(map(_is_int, fields))):
+                raise ValueError(f"{where}: line {line + i} is not a node record 1 (node label and 3 integers)")
+            if not first and (len(fields) != 3 or not all(map(_is_float, fields))):
+                raise ValueError(f"{where}: line {line + i} is not a node record 2 (x, y, z: 3 numbers)")
+            first = not first
+        if not first:
+            raise ValueError(f"{where}: ends with a node label without its coordinates line (2 lines per node)")
+        return
+    if len(records) < 10:
+        raise ValueError(f"{where}: its header ends at line {line + len(records) - 1}; it needs 9 lines (the type, 5 "
+                         "ID lines, records 6 to 8) before the node data")
+    fields6 = [records[7][i:i + 10].strip() for i in range(0, 60, 10)]
+    if not all(map(_is_int, fields6)):
+        raise ValueError(f"{where}: line {line + 7} (record 6) must hold 6 integers in 10-column fields (model type, "
+                         "analysis type, data characteristic, specific data type, data type, values per node)")
+    analysis, data_type, per_node = int(fields6[1]), int(fields6[4]), int(fields6[5])
+    if analysis not in _RECORD_8:
+        raise ValueError(f"{where}: analysis type {analysis} (line {line + 7}); expected 2 (normal mode) or 3 "
+                         "(complex eigenvalue)")
+    if data_type not in (2, 5) or per_node not in (3, 6) or (data_type, per_node) == (5, 6):
+        raise ValueError(f"{where}: data type {data_type} with {per_node} values per node (line {line + 7}); expected "
+                         "3 real (2) or complex (5) values, or 6 real ones, per node")
+    if not all(_is_int(records[8][i:i + 10].strip()) for i in (20, 30)):
+        raise ValueError(f"{where}: line {line + 8} (record 7) has no load case and mode number (fields 3 and 4)")
+    for field, name in enumerate(_RECORD_8[analysis]):
+        value = records[9][13 * field:13 * field + 13].strip()
+        if not _is_float(value):
+            raise ValueError(f"{where}: line {line + 9} (record 8): the {name} is "
+                             f"{'missing' if not value else 'not a number'} (field {field + 1}, 13 columns)")
+    n_values = per_node * (2 if data_type == 5 else 1)
+    body = text.splitlines(True)[10:]  # pyuff's reading: node number, then its values, in 13-column fields
+    if not body:
+        raise ValueError(f"{where}: no node data after its header (line {line + 9})")
+    seen: set[int] = set()
+    for i in range(0, len(body), 2):
+        number = line + 10 + i
+        if not _is_int(body[i].strip()):
+            raise ValueError(f"{where}: line {number} is not a node number (the values of one node are one line; "
+                             "a line is missing or extra)")
+        node = int(body[i])
+        if node in seen:
+            raise ValueError(f"{where}: node {node} has values twice (line {number})")
+        seen.add(node)
+        if i + 1 == len(body):
+            raise ValueError(f"{where}: node {node} (line {number}) has no values: the dataset ends there")
+        values = body[i + 1]
+        fields = [values[j:j + 13] for j in range(0, 13 * (len(values) // 13), 13)]
+        if len(fields) != n_values or not all(map(_is_float, fields)) or len(values.split()) != n_values:
+            raise ValueError(f"{where}: line {number + 1}: the values of node {node} are not {n_values} numbers in "
+                             f"13-column fields ({len(values.split())} field{'' if len(values.split()) == 1 else 's'})")
+
+
+def _is_int(text: str) -> bool:
+    try:
+        int(text)
+        return True
+    except ValueError:
+        return False
+
+
 def _uff_sets(path: str) -> list[dict]:
+    """pyuff's datasets of a universal file, each with the line of its opening ``-1`` as ``"_line"``, after
+    the structure checks of :func:`_uff_blocks` and :func:`_check_uff_block`."""
     if os.path.isdir(path):
         raise ValueError(f"cannot read the UFF file {path!r}: it is a folder")
     if not os.path.isfile(path):
         raise ValueError(f"cannot read the UFF file {path!r}: file not found")
     pyuff = _pyuff()
     try:
-        sets = pyuff.UFF(path).read_sets()
+        with open(path, "rb") as f:
+            data = f.read()
+    except MemoryError:
+        raise ValueError(f"cannot read the UFF file {path!r}: it is larger than the memory") from None
+    except OSError as exc:
+        raise ValueError(f"cannot read the UFF file {path!r}: {exc.strerror or exc}") from None
+    blocks = _uff_blocks(data, path)
+    modes = 0
+    for kind, line, start, end in blocks:
+        if kind in (15, 2411, 55):
+            modes += kind == 55
+            _check_uff_block(data[start:end].decode("utf-8", errors="replace"), kind, line, path, modes)
+    del data
+    uff = pyuff.UFF(path)
+    try:
+        sets = uff.read_sets()
     except MemoryError:
         raise ValueError(f"cannot read the UFF file {path!r}: it is larger than the memory") from None
     except Exception as exc:  # pyuff raises many types on a malformed file
+        for i, (kind, line, _, _) in enumerate(blocks):  # name the first dataset it cannot read
+            try:
+                uff.read_sets(i)
+            except Exception:
+                raise ValueError(f"cannot read the UFF file {path!r}: dataset {kind} at line {line} is not readable "
+                                 f"({type(exc).__name__})") from None
         raise ValueError(f"cannot read the UFF file {path!r}: not a readable universal file "
                          f"({type(exc).__name__})") from None
-    return [sets] if isinstance(sets, dict) else list(sets)
+    sets = [sets] if isinstance(sets, dict) else list(sets)
+    if len(sets) == len(blocks):
+        for s, (_, line, _, _) in zip(sets, blocks):
+            s["_line"] = line
+    return sets
+
+
+def _at(s: dict) -> str:
+    """" at line N" of a dataset from :func:`_uff_sets` (empty if unknown)."""
+    return f" at line {s['_line']}" if "_line" in s else ""
 
 
 def _uff_length_unit(sets: list[dict], path: str) -> float:
@@ -328,18 +623,22 @@ def _real_shape(values: np.ndarray) -> np.ndarray:
 def _modes_from_55(sets: list[dict], nodes: dict, path: str) -> MeasuredModes:
     numbers, shapes, freq, zeta = None, [], [], []
     for s in sets:
+        where = f"the UFF file {path!r}: dataset 55{_at(s)} (mode {len(shapes) + 1})"
         analysis = s.get("analysis_type")
         if analysis not in (2, 3):
-            raise ValueError(f"the UFF file {path!r}: dataset 55 of analysis type {analysis}; expected 2 (normal "
-                             "mode) or 3 (complex eigenvalue)")
+            raise ValueError(f"{where} has analysis type {analysis}; expected 2 (normal mode) or 3 (complex "
+                             "eigenvalue)")
         values = np.asarray(s["r1"] if s.get("data_ch") == 1 else s["r3"])  # scalar, or the z component
         order = np.argsort(np.asarray(s["node_nums"]).astype(int))
         these = np.asarray(s["node_nums"]).astype(int)[order]
+        if values.shape != these.shape:
+            raise ValueError(f"{where}: {values.size} values for {these.size} nodes")
         if numbers is None:
-            numbers = these
+            numbers, first = these, _at(s)
         elif not np.array_equal(numbers, these):
-            raise ValueError(f"the UFF file {path!r}: mode {len(shapes) + 1} has values at {these.size} nodes, mode "
-                             f"1 at {numbers.size} (or at other nodes); every mode needs the same nodes")
+            raise ValueError(f"{where} has values at {these.size} nodes, mode 1 (dataset 55{first}) at "
+                             f"{numbers.size}{'' if these.size != numbers.size else ' other ones'}; every mode needs "
+                             "the same nodes")
         shapes.append(_real_shape(values[order]))
         if analysis == 2:
             freq.append(float(s["freq"]))
@@ -348,6 +647,10 @@ def _modes_from_55(sets: list[dict], nodes: dict, path: str) -> MeasuredModes:
             lam = complex(s["eig"])
             freq.append(abs(lam) / (2.0 * np.pi))
             zeta.append(-lam.real / abs(lam) if lam != 0 else np.nan)
+        if not (np.isfinite(freq[-1]) and freq[-1] > 0):
+            raise ValueError(f"{where}: frequency {freq[-1]:g} Hz; natural frequencies must be > 0")
+        if not 0 <= zeta[-1] < 1:
+            raise ValueError(f"{where}: damping ratio {zeta[-1]:g}; expected a ratio in [0, 1) (0.05 is 5 %)")
     return MeasuredModes(_coordinates(nodes, numbers, path), np.column_stack(shapes), freq, zeta, source=repr(path))
 
 
@@ -393,8 +696,16 @@ def _modes_from_58(sets: list[dict], nodes: dict, path: str, frequencies) -> Mea
         if node in numbers:
             raise ValueError(f"the UFF file {path!r}: node {node} has two FRFs in z")
         xs = np.asarray(s["x"], float)
+        declared = s.get("num_pts")
+        if declared is not None and np.size(s["data"]) != int(declared):  # pyuff takes the count it finds
+            raise ValueError(f"the UFF file {path!r}: dataset 58{_at(s)} (the FRF of node {node}) has "
+                             f"{np.size(s['data'])} values; its record 7 declares {int(declared)}")
+        if np.shape(s["data"]) != xs.shape:
+            raise ValueError(f"the UFF file {path!r}: dataset 58{_at(s)} (the FRF of node {node}) has "
+                             f"{np.size(s['data'])} values at {xs.size} frequencies")
         if xs.shape != x.shape or not np.allclose(xs, x, rtol=1e-6, atol=0.0):
-            raise ValueError(f"the UFF file {path!r}: the FRF of node {node} has other frequencies than the first")
+            raise ValueError(f"the UFF file {path!r}: the FRF of node {node} (dataset 58{_at(s)}) has other "
+                             "frequencies than the first")
         kind = int(s.get("ordinate_spec_data_type", 0))
         if kind not in _ORDINATE_POWER:
             raise ValueError(f"the UFF file {path!r}: FRF of node {node} has ordinate type {kind}; expected "
@@ -532,7 +843,9 @@ def fit_measured_modes(mesh: PlanarMesh, material: PlateMaterial, measured: Meas
     veins : :class:`~modal.veins.Vein` beams along mesh edges (Argyris only): their mass is in the mass
         model, their stiffness in the regulariser (as in :func:`modal.plate_modes`).
 
-    Returns a :class:`MeasuredFit`; modes are sorted by frequency.
+    Returns a :class:`MeasuredFit`; modes are sorted by frequency. Fitted shapes whose mass correlation
+    Φᵀ M Φ has an eigenvalue below :data:`DEPENDENCE_BOUND` (nearly linearly dependent, module docstring)
+    are refused with a ValueError naming the modes (their numbers in ``measured``).
     """
     if not isinstance(mesh, PlanarMesh):
         raise TypeError(f"mesh must be a PlanarMesh (see modal.read_mesh), got {type(mesh).__name__}")
@@ -576,6 +889,10 @@ def fit_measured_modes(mesh: PlanarMesh, material: PlateMaterial, measured: Meas
     dofs = T @ (X @ coefficients)  # (n_dofs, n_modes)
     modal_mass = np.einsum("ik,ik->k", dofs, fe.ops.mass @ dofs)
     dofs = dofs / np.sqrt(modal_mass)
+    mass_correlation = dofs.T @ (fe.ops.mass @ dofs)  # unit diagonal to round-off
+    dependent = _dependence(mass_correlation, DEPENDENCE_BOUND, order + 1, freq, "after the fit into the FE space")
+    if dependent:
+        raise ValueError(f"{measured.source}: {dependent}; a measured set must be linearly independent")
     omega = 2.0 * np.pi * freq
     rayleigh = np.einsum("ik,ik->k", dofs, fe.ops.stiffness @ dofs)  # ω² of the fitted shapes with this K
     factor = float(np.sum(omega**2 * rayleigh) / np.sum(rayleigh**2))  # least squares of ω² = factor × rayleigh
