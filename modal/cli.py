@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import logging
 import os
 import shutil
@@ -76,13 +77,99 @@ def add_overwrite_option(p: argparse.ArgumentParser, what: str) -> None:
                    help=f"replace an existing {what} (default: refuse to write over it)")
 
 
+class OutputError(OSError):
+    """An OS error while writing an output, said for the user: what failed, at the user's path (never a
+    temporary name), and what to do. ``str()`` is that one line; ``errno`` and ``filename`` as the
+    original error's, ``filename`` the user's path."""
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+#: What to do, by errno, after an OS error while writing an output.
+_ADVICE = {
+    errno.ENOSPC: "free some space there, or write elsewhere",
+    errno.EDQUOT: "free some of your quota, or write elsewhere",
+    errno.EFBIG: "write to another file system",
+    errno.EROFS: "the file system is read-only: write elsewhere",
+    errno.EACCES: "no permission to write there: write elsewhere",
+    errno.EPERM: "no permission to write there: write elsewhere",
+    errno.ENAMETOOLONG: "give a shorter path",
+    errno.ENOTDIR: "a part of the path is a file, not a folder",
+}
+#: Errors of writing that name no file (a write() on a full disk): they are given the output's path.
+_UNNAMED_WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO}
+
+
+def output_error(exc: OSError, renames: dict[Path, Path], fallback: Path | None = None) -> OSError:
+    """``exc`` said for the user when it is an error of writing an output: its file named by the
+    user's path (``renames``: temporary file or folder -> its final path; a file inside a temporary
+    folder keeps its place inside it), or ``fallback`` for a write error that names no file. Other
+    errors (an input that cannot be read) come back unchanged."""
+    name = exc.filename
+    target = None
+    if name is None:
+        target = fallback if exc.errno in _UNNAMED_WRITE_ERRORS else None
+    else:
+        path = Path(os.fsdecode(name))
+        for tmp, final in renames.items():
+            if path == tmp or tmp in path.parents:
+                target = final / path.relative_to(tmp)
+                break
+    if target is None or isinstance(exc, OutputError):
+        return exc
+    what = (exc.strerror or type(exc).__name__).rstrip(".")
+    what = what[:1].lower() + what[1:]
+    advice = _ADVICE.get(exc.errno)
+    return OutputError(exc.errno, f"{what} while writing {target}" + (f": {advice}" if advice else ""), str(target))
+
+
+@contextlib.contextmanager
+def writing(path):
+    """Give an OSError of the block that names no file (a full disk's write error) the file ``path``."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None and exc.errno in _UNNAMED_WRITE_ERRORS:
+            exc.filename = str(path)
+        raise
+
+
+def check_writable_place(path: str, option: str, kind: str = "file") -> None:
+    """Refuse, before any computation, an output ``path`` (of ``option``) that cannot be written: a
+    part of its path that is a file, a folder that is read-only or not ours to write, a mount point.
+    ``kind``: "file" (written next to it, then renamed), "folder" (the same, so a mount point, which
+    cannot be renamed, is refused), "inside" (a folder whose files are written in it: a sweep's)."""
+    p = Path(path)
+    if kind == "folder" and p.is_dir() and os.path.ismount(p):
+        raise ValueError(f"{option} {path!r} is a mount point, which cannot be replaced; give a folder inside it "
+                         f"(e.g. {str(p / 'run')!r})")
+    ancestor = p.absolute() if kind == "inside" else p.absolute().parent
+    while not ancestor.exists() and not ancestor.is_symlink() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ValueError(f"{option} {path!r}: {str(ancestor)!r} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        why = "is on a read-only file system" if _read_only(ancestor) else "is not writable by you"
+        raise ValueError(f"{option} {path!r}: the folder {str(ancestor)!r} {why}; write elsewhere")
+
+
+def _read_only(folder: Path) -> bool:
+    try:
+        return bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        return False
+
+
 def check_new_file(path: str, overwrite: bool, option: str) -> Path:
-    """The output file ``path`` of ``option``: refused if it is a folder, or exists and not ``overwrite``."""
+    """The output file ``path`` of ``option``: refused if it is a folder, exists and not ``overwrite``,
+    or cannot be written there (:func:`check_writable_place`)."""
     p = Path(path)
     if p.is_dir():
         raise ValueError(f"{option} {path!r} is a folder; give a file name")
     if (p.exists() or p.is_symlink()) and not overwrite:
         raise ValueError(f"{option} {path!r} exists; give --overwrite to replace it")
+    check_writable_place(path, option)
     return p
 
 
@@ -100,6 +187,9 @@ def staged_files(targets: dict[str, Path]):
         yield {key: str(tmp) for key, tmp in temps.items()}
         for key, target in targets.items():
             os.replace(temps[key], target)
+    except OSError as exc:  # named by the user's file, not the temporary one
+        renames = {tmp: targets[key] for key, tmp in temps.items()}
+        raise output_error(exc, renames, next(iter(targets.values()), None) if len(targets) == 1 else None) from None
     finally:
         for tmp in temps.values():
             tmp.unlink(missing_ok=True)
@@ -117,6 +207,7 @@ def check_output_folder(path: str, overwrite: bool) -> Path:
     if out.is_dir() and any(out.iterdir()) and not overwrite:
         raise ValueError(f"output folder {path!r} exists and is not empty; give --overwrite to replace it "
                          "(the whole folder)")
+    check_writable_place(path, "-o", "folder")
     return out
 
 
@@ -138,8 +229,11 @@ def output_folder(path: str, overwrite: bool):
     untouched."""
     out = check_output_folder(path, overwrite)
     parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=parent))
+    except OSError as exc:  # whatever it names (the temporary folder) stands for the output folder
+        raise output_error(exc, {Path(os.fsdecode(exc.filename)): out} if exc.filename else {}, out) from None
     try:
         yield stage
         check_output_folder(path, overwrite)  # again: something may have been written there meanwhile
@@ -158,6 +252,8 @@ def output_folder(path: str, overwrite: bool):
             raise
         if old is not None:
             old.unlink() if old.is_symlink() else shutil.rmtree(old, ignore_errors=True)
+    except OSError as exc:  # named by the user's path, not the temporary folder's
+        raise output_error(exc, {stage: out}, out) from None
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
@@ -351,7 +447,8 @@ def write_outputs(model, npz: str | None, vtu: str | None, png: str | None) -> d
     writers = {"file": save, "vtu": write_vtu, "png": plot_modes}
     with staged_files({key: Path(p) for key, p in paths.items()}) as temps:
         for key, tmp in temps.items():
-            writers[key](model, tmp)
+            with writing(tmp):  # a full disk's error, named by this file (its final name: staged_files)
+                writers[key](model, tmp)
     return paths
 
 

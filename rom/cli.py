@@ -65,6 +65,8 @@ def _relocated(value, stage: Path, out: Path):
 
 
 def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
+    from flapwing.modal.cli import writing
+
     from .config import resolution_check
     from .outputs import check_probes, write_flight_outputs
 
@@ -78,7 +80,8 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
     summary = result.summary()
     if not args.no_resolution_check:
         summary["resolution_check"] = resolution_check(config, model, result)
-    summary["history"] = result.save_history(out / "history.csv")
+    with writing(out / "history.csv"):  # a write error that names no file is named by the one written
+        summary["history"] = result.save_history(out / "history.csv")
     extra = write_flight_outputs(model, result, built[0], args, out, label)
     summary.update({k: v for k, v in extra.items() if k != "files"})
     summary["outputs"] = extra["files"]
@@ -101,9 +104,16 @@ def _cmd_fly(args) -> dict:
     with output_folder(args.output, args.overwrite) as stage:  # all files or none
         summary = {"modal_model": args.modes, **_fly_and_write(model, args, inputs, stage, args.model)}
         summary = _relocated(summary, stage, out)
-        (stage / "summary.json").write_text(json.dumps(summary, indent=2))
+        _write_summary(stage / "summary.json", summary)
     summary["summary"] = str(out / "summary.json")
     return summary
+
+
+def _write_summary(path: Path, summary: dict) -> None:
+    from flapwing.modal.cli import writing
+
+    with writing(path):
+        path.write_text(json.dumps(summary, indent=2))
 
 
 def _cmd_run(args) -> dict:
@@ -125,7 +135,7 @@ def _cmd_run(args) -> dict:
         summary = {"wing": meshes.DEFAULT, "mesh": args.mesh, "modes": {**model.summary(), **files},
                    "flight": flight}
         summary = _relocated(summary, stage, out)
-        (stage / "summary.json").write_text(json.dumps(summary, indent=2))
+        _write_summary(stage / "summary.json", summary)
     summary["summary"] = str(out / "summary.json")
     return summary
 

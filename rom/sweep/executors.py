@@ -20,7 +20,7 @@ from ..config import OPTIONS
 from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .continuation import Continuation, order_cases
 from .pools import pool_context, stop_pool
-from .store import FORMAT, write_record
+from .store import FORMAT, write_record, written
 
 log = logging.getLogger(__package__)
 
@@ -111,17 +111,16 @@ def write_case_animation(model, result, inputs: tuple, folder: Path, name: str, 
     from ..animation import write_animation
 
     final = folder / name
-    tmp = folder / f"{name}.{os.getpid()}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
     kinematics, aero = inputs[0], inputs[1]
-    write_animation(model, result, kinematics, tmp, frames=frames)
-    if result.model == "uvlm3d":
-        from ..lattice_vtk import write_lattice_series
+    with written(folder / f"{name}.{os.getpid()}.tmp", final) as tmp:
+        shutil.rmtree(tmp, ignore_errors=True)
+        write_animation(model, result, kinematics, tmp, frames=frames)
+        if result.model == "uvlm3d":
+            from ..lattice_vtk import write_lattice_series
 
-        write_lattice_series(model, result, kinematics, aero, tmp, damping=damping)
-    if final.exists():
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+            write_lattice_series(model, result, kinematics, aero, tmp, damping=damping)
+        if final.exists():
+            shutil.rmtree(final)
     return final
 
 

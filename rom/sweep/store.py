@@ -11,6 +11,7 @@ import json
 import logging
 import math
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -34,6 +35,28 @@ def _check_empty_or_sweep(folder: Path) -> None:
 
 
 @contextlib.contextmanager
+def written(tmp: Path, path: Path):
+    """Yield ``tmp`` for the block to write; then rename it to ``path`` (atomic: a reader sees the old
+    file or the new one, whole). An OS error on the way names ``path`` and what to do
+    (:func:`flapwing.modal.cli.output_error`: "no space left on device while writing ..."), and the
+    temporary file is removed."""
+    from flapwing.modal.cli import output_error
+
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp.is_dir() and not tmp.is_symlink():
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
+        raise output_error(exc, {tmp: path}, path) from None
+
+
+@contextlib.contextmanager
 def _folder_lock(folder: Path):
     """Hold an exclusive OS lock (``flock``) on ``folder/sweep.lock`` for the whole sweep, or raise
     :class:`SweepBusy` at once naming the holder's pid. The kernel releases the lock when this
@@ -44,10 +67,13 @@ def _folder_lock(folder: Path):
     except ImportError:  # not POSIX: no lock
         yield
         return
+    from flapwing.modal.cli import check_writable_place
+
     if not (folder / LOCK).exists():
         # refused before a lock file is left in someone's folder; a folder with a lock file is (or
         # was) a sweep's, possibly one that is just creating its files: the lock decides
         _check_empty_or_sweep(folder)
+    check_writable_place(str(folder), "-o", "inside")
     folder.mkdir(parents=True, exist_ok=True)
     fd = os.open(folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
     try:
@@ -97,9 +123,8 @@ def _prepare_folder(folder: Path, cases: list[dict], ids: list[str] | None = Non
     (folder / "cases").mkdir(parents=True, exist_ok=True)
     (folder / "modal").mkdir(exist_ok=True)
     if not path.exists():
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps({**manifest, "inputs": cases}))
-        os.replace(tmp, path)
+        with written(path.with_suffix(".tmp"), path) as tmp:
+            tmp.write_text(json.dumps({**manifest, "inputs": cases}))
 
 
 def _same_without_repeats(old: dict, manifest: dict) -> bool:
@@ -114,9 +139,8 @@ def _same_without_repeats(old: dict, manifest: dict) -> bool:
 def write_record(folder: Path, record: dict) -> None:
     """Atomically write one case record (temporary file, then rename)."""
     path = folder / "cases" / f"{record['id']}.json"
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(record))
-    os.replace(tmp, path)
+    with written(path.with_suffix(f".{os.getpid()}.tmp"), path) as tmp:
+        tmp.write_text(json.dumps(record))
 
 
 def _number(v) -> bool:
@@ -233,9 +257,8 @@ def _solve(case: dict, n_modes: int, path: str):
     temporary file renamed into place). A module-level function: a process pool pickles it."""
     model = modal_model_for(case, n_modes)
     final = Path(path)
-    tmp = final.with_name(f"{final.stem}.{os.getpid()}.tmp.npz")
-    model.save(tmp)
-    os.replace(tmp, final)
+    with written(final.with_name(f"{final.stem}.{os.getpid()}.tmp.npz"), final) as tmp:
+        model.save(tmp)
     return model
 
 
@@ -320,8 +343,7 @@ def write_table(folder: Path, records: list[dict]) -> Path:
     not run (its outputs and seconds empty). Written atomically (temporary file, then rename)."""
     path = folder / "results.csv"
     names = list(PARAMETERS)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as f:
+    with written(path.with_suffix(f".{os.getpid()}.tmp"), path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["case_id", *names, *OUTPUTS, "status", "error", "seconds"])
         for r in records:
@@ -329,5 +351,4 @@ def write_table(folder: Path, records: list[dict]) -> Path:
             seconds = "" if r.get("seconds") is None else f"{r['seconds']:.6f}"
             w.writerow([r["id"], *("" if inputs.get(n) is None else inputs[n] for n in names),
                         *(r.get(k, "") for k in OUTPUTS), r["status"], r.get("error", ""), seconds])
-    os.replace(tmp, path)
     return path
