@@ -12,14 +12,13 @@ import logging
 import math
 import os
 import signal
-import threading
 import time
 from pathlib import Path
 
 from ..config import OPTIONS
 from .cases import FLIGHT_OUTPUTS, _structural_key, case_id, flight_config, scaled_model
 from .continuation import Continuation, order_cases
-from .pools import pool_context, stop_pool
+from .pools import alive, pool_context, start_time, stop_pool, watch_parent
 from .store import FORMAT, write_record, written
 
 log = logging.getLogger(__package__)
@@ -127,43 +126,10 @@ def write_case_animation(model, result, inputs: tuple, folder: Path, name: str, 
 _WORKER_MODELS: dict = {}
 
 
-def _start_time(pid: int) -> str | None:
-    """The start time of process ``pid`` (Linux ``/proc``; None elsewhere, or when it is gone or a
-    zombie): with the pid, an identity that a recycled pid does not share."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            fields = f.read().rsplit(")", 1)[1].split()  # after "(comm)", which may hold spaces
-    except OSError:
-        return None
-    return None if fields[0] in "ZX" else fields[19]
-
-
-def _alive(pid: int | None, start_time: str | None = None) -> bool:
-    if pid is None:
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        pass
-    if start_time is not None:  # a zombie (killed, not yet reaped) or a new process with its pid
-        return _start_time(pid) == start_time
-    return True
-
-
-def _watch_parent(pid: int, start_time: str | None, period: float) -> None:
-    while _alive(pid, start_time):
-        time.sleep(period)
-    os._exit(1)  # nothing to save: every finished case is on disk already
-
-
 def _worker_init(parent: int, parent_start: str | None, period: float = 0.25) -> None:
     """Pool worker set-up: Ctrl-C goes to the whole process group, and the sweep's process stops
-    the pool itself (a worker hit by it would print a traceback and break the pool); a daemon
-    thread exits this worker as soon as the sweep's process has died (a fork server's child cannot
-    use the parent-death signal: its parent is the fork server, which outlives the sweep while
-    any worker holds its pipe)."""
+    the pool itself (a worker hit by it would print a traceback and break the pool); the worker exits
+    as soon as the sweep's process has died (:func:`.pools.watch_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:  # numba takes "forkserver" for "fork" and guards its thread start-up with a named semaphore,
         # which a terminated worker leaks (a resource-tracker warning): this process never forks,
@@ -174,8 +140,7 @@ def _worker_init(parent: int, parent_start: str | None, period: float = 0.25) ->
             parallel._backend_init_process_lock = parallel._nop()
     except (ImportError, AttributeError):
         pass
-    threading.Thread(target=_watch_parent, args=(parent, parent_start, period), daemon=True,
-                     name="flapwing-sweep-watchdog").start()
+    watch_parent(parent, parent_start, period)
 
 
 def run_chunk(base, cases: list[dict], folder: str | None, threads: int | None = None,
@@ -196,7 +161,7 @@ def run_chunk(base, cases: list[dict], folder: str | None, threads: int | None =
     out = []
     chain = Continuation()
     for case in cases:
-        if not _alive(parent):
+        if not alive(parent):
             break
         record, final = _run_case(base, case, animate, chain.start(case))
         chain.add(case, final)
@@ -242,7 +207,7 @@ def _run_local(models, todo, folder: Path, workers: int, progress, animate=None)
         threads = max(1, (os.cpu_count() or 1) // workers)
         me = os.getpid()
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                   initargs=(me, _start_time(me)))
+                                   initargs=(me, start_time(me)))
         try:
             futures = [pool.submit(run_chunk, models[key], chunk, str(folder), threads, me, animate)
                        for key, chunk in chunks]

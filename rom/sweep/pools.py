@@ -1,4 +1,5 @@
-"""The local process pools' start method: one fork server per sweep process, started early.
+"""The local process pools: their start method (one fork server per sweep process, started early),
+stopping them, and their workers' watch on the sweep's process.
 
 A fork server, not fork: numba's threads in the sweep's process make fork() unsafe. The server
 imports :data:`PRELOAD` once (numba, scipy, scikit-fem and the package: about half a second to
@@ -10,6 +11,7 @@ start-up. Where the platform has no fork server the pools spawn (each worker imp
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import time
 
 #: Modules the fork server imports before forking workers; the last flies one tiny DBET case
@@ -71,6 +73,9 @@ def quiet_resource_tracker() -> None:
         sys.warnoptions.append(TRACKER_FILTER)
 
 
+KILL_WAIT = 60.0  #: the longest wait for a killed worker to be gone [s]
+
+
 def stop_pool(pool, grace: float = 2.0) -> None:
     """Cancel the queued tasks of a ProcessPoolExecutor and end its processes now (SIGTERM, then
     SIGKILL after ``grace`` seconds): what they finished is on disk, a task cut short is simply not."""
@@ -83,4 +88,45 @@ def stop_pool(pool, grace: float = 2.0) -> None:
         p.join(max(0.0, deadline - time.monotonic()))
         if p.is_alive():
             p.kill()
-            p.join(1.0)
+    for p in processes:  # dead for sure (a process in a system call dies when it returns): what they
+        p.join(KILL_WAIT)  # wrote is final once this returns
+
+
+def start_time(pid: int) -> str | None:
+    """The start time of process ``pid`` (Linux ``/proc``; None elsewhere, or when it is gone or a
+    zombie): with the pid, an identity that a recycled pid does not share."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()  # after "(comm)", which may hold spaces
+    except OSError:
+        return None
+    return None if fields[0] in "ZX" else fields[19]
+
+
+def alive(pid: int | None, started: str | None = None) -> bool:
+    if pid is None:
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    if started is not None:  # a zombie (killed, not yet reaped) or a new process with its pid
+        return start_time(pid) == started
+    return True
+
+
+def watch_parent(pid: int, started: str | None, period: float = 0.25) -> None:
+    """In a pool worker: a daemon thread that exits this process as soon as process ``pid`` (started at
+    ``started``, :func:`start_time`) has died: the sweep's process, killed outright. A fork server's
+    child cannot use the parent-death signal: its parent is the fork server, which outlives the sweep
+    while any worker holds its pipe. Nothing is lost: what the worker finished is on disk."""
+    import threading
+
+    def watch() -> None:
+        while alive(pid, started):
+            time.sleep(period)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="flapwing-sweep-watchdog").start()

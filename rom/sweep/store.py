@@ -262,25 +262,15 @@ def _solve(case: dict, n_modes: int, path: str):
     return model
 
 
-def _solver_init(parent: int) -> None:
+def _solver_init(parent: int, parent_start: str | None) -> None:
     """Pool worker set-up: Ctrl-C is the sweep's to handle (it stops the pool), and the worker exits
     by itself once the sweep's process is gone (killed outright)."""
     import signal
-    import threading
+
+    from .pools import watch_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    def watch() -> None:
-        while True:
-            time.sleep(0.25)
-            try:
-                os.kill(parent, 0)
-            except ProcessLookupError:
-                os._exit(1)  # nothing to save: every solved wing is in the cache already
-            except PermissionError:
-                pass
-
-    threading.Thread(target=watch, daemon=True, name="flapwing-modal-watchdog").start()
+    watch_parent(parent, parent_start)
 
 
 def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
@@ -289,12 +279,12 @@ def _solve_in_pool(missing: dict, n_modes: int, workers: int) -> dict:
     once, keeping the wings already cached."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .pools import pool_context, stop_pool
+    from .pools import pool_context, start_time, stop_pool
 
     ctx = pool_context()
     log.info("solving %d wings on %d processes", len(missing), workers)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_solver_init,
-                               initargs=(os.getpid(),))
+                               initargs=(os.getpid(), start_time(os.getpid())))
     try:
         futures = {key: pool.submit(_solve, case, n_modes, str(path)) for key, (case, path) in missing.items()}
         out = {key: f.result() for key, f in futures.items()}
