@@ -1,6 +1,6 @@
 """Every failure of the `flapwing` command line is one line `flapwing: error: ...` naming the file or
 option, exit status 2 (3 for a diverged flight, 130 for an interruption), never a traceback; no
-reader echoes the content of the file it was given; outputs are all written or none (issue 12)."""
+reader echoes the content of the file it was given; outputs are all written or none."""
 
 import json
 import os

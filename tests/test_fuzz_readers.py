@@ -1,4 +1,4 @@
-"""Property-based fuzz of every input reader (issue 12): meshes, outline files, kinematics files and
+"""Property-based fuzz of every input reader: meshes, outline files, kinematics files and
 sweep specs, from random bytes and from valid files mutated line by line. Each either gives a valid
 result or refuses with one clear line (a ValueError/TypeError/OSError with a non-empty one-line
 message, or the command line's exit status 2 with one `flapwing: error:` line), never another

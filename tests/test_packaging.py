@@ -1,4 +1,4 @@
-"""The wheel installs only under ``flapwing/`` (issue 8): it never owns a top-level ``modal`` or ``rom``.
+"""The wheel installs only under ``flapwing/``: it never owns a top-level ``modal`` or ``rom``.
 
 The repository's folders ``modal/``, ``rom/``, ``meshes/`` install as ``flapwing.modal``,
 ``flapwing.rom``, ``flapwing.meshes`` (``[tool.setuptools.package-dir]``). The wheel is built from a

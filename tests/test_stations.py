@@ -1,4 +1,4 @@
-"""Deflection stations that exist on any planform, and the wing-wide peak |W| (issue 10, item 1)."""
+"""Deflection stations that exist on any planform, and the wing-wide peak |W|."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Warm starts (issue 13): a flight started from a neighbour's periodic state, the continuation
+"""Warm starts: a flight started from a neighbour's periodic state, the continuation
 predictor of a sweep, and a slice of Fig. 12 against cold starts."""
 
 import numpy as np
