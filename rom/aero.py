@@ -25,6 +25,15 @@ the model's load points and the part of the planform each point stands for (the 
 per element, :mod:`rom.animation`). DBET recomputes it from the last wingbeat's q, q̇; the strip
 UVLM records it in its step hook; models without one (vacuum, the 3D UVLM for now) leave it None.
 
+Optionally, ``memory_estimate(model, params, setup) -> MemoryEstimate | float | None``: the bytes
+its flight allocates at most (:class:`rom.resolution.MemoryEstimate`, by part: lattice and
+geometry, influence matrix and its factors, wake, mode shapes sampled at its points, load
+histories, scratch, what :func:`rom.flight.fly` keeps of them), computed from the sizes in
+``params`` and ``setup`` only, in floating point, before anything is allocated: :func:`rom.flight.fly`
+adds it to the integrator's and refuses a flight above ``FlightSettings.max_memory_gb`` before
+``prepare``. None (the field or its value): negligible. :func:`rom.resolution.sample_bytes` and
+:func:`rom.resolution.section_bytes` give the cost of sampling the modes and the planform.
+
 The integrator advances (I + M_a) q̈ = Eq. 9 + G + stage load (+ M_a q̈ terms the model folds
 into G): DBET loads every stage with M_a = 0; the strip UVLM advances its lattice once per step
 with an implicit added mass; vacuum loads nothing.
@@ -105,7 +114,8 @@ class AeroModel:
     warm_start : True when a flight may start from another flight's final state (its ``state``
     arrays copied in, the step count continued: :class:`rom.integrator.WarmStart`): the model's
     state must be a function of the past motion only, and its hooks must treat a ``step`` count
-    that does not start at 0 as a continuation.
+    that does not start at 0 as a continuation; memory_estimate : optional, ``(model, params, setup) ->
+    MemoryEstimate | float | None``, the bytes its flight allocates (module docstring).
     """
 
     name: str
@@ -120,6 +130,7 @@ class AeroModel:
     cache: bool | None = None
     load_distribution: Callable | None = None
     warm_start: bool = False
+    memory_estimate: Callable | None = None
 
     @property
     def cacheable(self) -> bool:

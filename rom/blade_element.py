@@ -65,6 +65,7 @@ from numba import njit
 from .aero import AIR_DENSITY, AeroModel, LoadDistribution, Prepared
 from .loads import generalized_force, resultant
 from .memo import per_mesh
+from .resolution import MemoryEstimate, sample_bytes, section_bytes
 
 THETA_MODES = {"slope": 0, "chord": 1}
 REFERENCES = {"deformed": 0, "undeformed": 1}
@@ -321,6 +322,19 @@ def load_distribution(prepared: Prepared, setup, result) -> LoadDistribution:
     return LoadDistribution(np.column_stack([g.strips[:, X_QC], y]), loads, cells)
 
 
+def memory_estimate(model, params: DBETParameters, setup) -> MemoryEstimate:
+    """Bytes a DBET flight allocates at most (rom.aero), from sizes only: the modes sampled at four
+    points of each of the n_b strips and the chord sections of their mid-lines
+    (:func:`rom.resolution.sample_bytes`, ``section_bytes``), the strips' geometry, kernel and state
+    (and the final state's copy), and the load distribution of the last wingbeat (n_steps, n_b, 3)."""
+    nb, nm = float(params.n_blades), float(setup.structure.n_modes)
+    modes = sample_bytes(model, 4.0 * nb) + section_bytes(model, nb)
+    strips = 8.0 * nb * (40.0 + 20.0 * nm)
+    loads = 8.0 * nb * (3.0 * setup.n_steps + 6.0)
+    return MemoryEstimate(f"dbet {params.n_blades} blades", (("sampled modes", modes), ("strips", strips),
+                                                            ("load distribution", loads)), "use fewer --blades")
+
+
 def from_config(config) -> DBETParameters:
     return DBETParameters(pressure_coefficient=config.cp, drag_coefficient=config.cd0,
                           n_blades=config.blades or DBETParameters.n_blades, air_density=config.air_density,
@@ -330,4 +344,4 @@ def from_config(config) -> DBETParameters:
 
 MODEL = AeroModel("dbet", DBETParameters, 100, DBETKernel, prepare, dbet_step_load, dbet_stage_load, from_config,
                   "deformable blade element theory (quasi-steady strips, Sec. II B 2)",
-                  load_distribution=load_distribution, warm_start=True)
+                  load_distribution=load_distribution, warm_start=True, memory_estimate=memory_estimate)

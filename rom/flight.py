@@ -21,6 +21,7 @@ from .integrator import FlightSettings, FlightSetup, LoopResult, WarmStart, flig
 from .kinematics import Kinematics, period_rotation, period_samples
 from .memo import per_mesh
 from .models import model_for
+from .resolution import MemoryEstimate, check_total_memory, memory_estimate
 from .structure import PAPER_RETAINED_MODES, inertial_moment, modal_acceleration, period_mean
 from .vacuum import Vacuum
 
@@ -63,8 +64,8 @@ class FlightResult:
     time (n_t,) [s]; q, dq, ddq (n_t, n_modes); deflection_te_root, deflection_te_tip (n_t,) [m]: W
     at the trailing edge of the root and tip stations ``stations`` (2, 2) [m] (rows root, tip; columns
     x, y; :func:`station_points`: the innermost and outermost y where the chord is half the largest
-    chord, y = 0 and L on a rectangle; before issue 10 always the mesh's extreme y, which on a pointed
-    tip is on the clamped leading edge); ``peak`` the largest |W| over the wing (:class:`DeflectionPeak`);
+    chord, y = 0 and L on a rectangle; not the mesh's extreme y, which on a pointed tip is on the
+    clamped leading edge); ``peak`` the largest |W| over the wing (:class:`DeflectionPeak`);
     force_wing (n_t, 3) aerodynamic force on the wing, wing frame [N]; force_inertial (n_t, 3)
     the same in the inertial frame [N]; moment_inertial M_0, moment_aero, moment_total (n_t, 3)
     about O, wing frame [N m]; power M_total · Ω (n_t,) [W]; omega_wing (n_t, 3) [rad/s];
@@ -238,6 +239,7 @@ def fly(model, kinematics: Kinematics, aero=DBETParameters(), *, n_modes: int | 
     params = Vacuum() if aero is None else aero
     aero_model = model_for(params)
     setup = flight_setup(model, kinematics, n_modes, damping, settings, default_steps=aero_model.default_steps)
+    check_flight_memory(aero_model, model, params, setup, settings.max_memory_gb)
     prepared = aero_model.prepare(model, params, setup)
     loop = run_loop(setup, prepared, cache=aero_model.cacheable, model=aero_model.name,
                     warm_start=aero_model.warm_start, start=start)
@@ -247,6 +249,30 @@ def fly(model, kinematics: Kinematics, aero=DBETParameters(), *, n_modes: int | 
     if dist is None:
         return result
     return replace(result, load_points=dist.points, point_loads=dist.loads, load_cells=dist.cells)
+
+
+def result_memory_estimate(model, setup: FlightSetup) -> float:
+    """Bytes :func:`flight_result` allocates beyond the integrator's share of the result's columns
+    (:func:`rom.resolution.memory_estimate`): the output-step kinematics and rotations, q, q̇ and q̈
+    again, the moments' temporaries, and |W| at every mesh node and output step for the peak
+    deflection (:func:`deflection_peak`, (n_steps, n_nodes) twice)."""
+    n_nodes = float(np.shape(model.mesh.points)[0])
+    return 8.0 * setup.n_steps * (30.0 + 4.0 * setup.structure.n_modes + 2.0 * n_nodes)
+
+
+def check_flight_memory(aero_model, model, params, setup: FlightSetup, limit_gb: float) -> float:
+    """Refuse (ValueError, one line naming --max-memory-gb) a flight whose estimated peak memory exceeds
+    ``limit_gb`` GiB, before the model allocates anything; returns the estimate [B]. The sum of the
+    integrator's arrays (:func:`rom.resolution.memory_estimate`), the result's
+    (:func:`result_memory_estimate`) and the model's (:attr:`rom.aero.AeroModel.memory_estimate`,
+    from sizes only)."""
+    own = aero_model.memory_estimate(model, params, setup) if aero_model.memory_estimate is not None else None
+    if own is not None and not isinstance(own, MemoryEstimate):
+        own = MemoryEstimate(aero_model.name, (("model", float(own)),))
+    loop = MemoryEstimate("integrator and results", (
+        ("kinematics samples and histories", memory_estimate(setup.n_steps, setup.n_sub, setup.structure.n_modes)),
+        ("results", result_memory_estimate(model, setup))))
+    return check_total_memory([own, loop], limit_gb)
 
 
 def station_points(model, chord_fraction: float = STATION_CHORD_FRACTION) -> np.ndarray:

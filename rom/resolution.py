@@ -9,17 +9,22 @@ a pure roll: 1). A run needs at least ``SAMPLES_PER_HARMONIC`` = 6 output steps 
 harmonic and never fewer than ``MIN_STEPS`` = 24 (the loads are nonlinear in the velocity, |U| U,
 whose harmonics decay slowly even for a single-harmonic stroke): n >= max(24, 6 H) (Table I: 24). Measured on the paper's wing (DBET, against 800 steps): with 24
 steps mean lift and power are within 0.01 % and the peak tip deflection within 0.4 %; with 16 the
-peak is 3 % low, with 8 11 % low, and with 4 the mean lift is 23 % off (issue 12). The structure's
+peak is 3 % low, with 8 11 % low, and with 4 the mean lift is 23 % off. The structure's
 own time scale needs no output steps: the integrator sub-steps RK4 so that ω_max h <= 0.3.
 
-**Memory.** :func:`memory_estimate` counts the arrays a flight allocates (kinematics samples at
-every half RK4 sub-step, histories, the model's state) so a run can be refused before allocating
-(``FlightSettings.max_memory_gb``, default 4 GiB).
+**Memory.** :func:`memory_estimate` counts the arrays a flight's integrator allocates (kinematics
+samples at every half RK4 sub-step, histories); each aerodynamic model counts its own
+(:attr:`rom.aero.AeroModel.memory_estimate`, a :class:`MemoryEstimate`: lattice, influence matrix,
+wake, mode shapes sampled at its points, load histories), and :func:`rom.flight.fly` refuses a
+flight whose sum exceeds ``FlightSettings.max_memory_gb`` (default 4 GiB) before the model
+allocates anything (:func:`check_total_memory`). Every estimate is computed from sizes only, in
+floating point, so that any size (10⁶ x 10⁶ panels) is refused without overflow or allocation.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,6 +34,13 @@ SAMPLES_PER_HARMONIC = 6  #: output steps per period of the highest significant 
 MIN_STEPS = 24  #: the fewest output steps per wingbeat for any kinematics
 HARMONIC_THRESHOLD = 0.01  #: a harmonic of Ω counts when its amplitude exceeds this fraction of the largest
 _FFT_SAMPLES = 512  #: samples per period for the harmonic analysis of Ω
+GIB = 2.0**30  #: bytes per GiB
+#: Peak bytes per point of sampling a modal model's shapes at points it has not seen
+#: (:meth:`modal.ModalModel.evaluate`), by element: scikit-fem's basis at the points, the nearest
+#: triangles' barycentric tests and the sparse sampling matrices (measured with tracemalloc on the
+#: shipped wing, independent of the number of points and of the mesh size: 8.9 and 1.2 kB, of which
+#: 2.0 and 0.7 kB stay in the model's cache of sampling matrices).
+SAMPLE_BYTES_PER_POINT = {"argyris": 9000.0, "morley": 1200.0}
 
 
 def highest_harmonic(kinematics) -> int:
@@ -75,6 +87,64 @@ def check_memory(n_steps: int, n_sub: int, n_modes: int, limit_gb: float) -> Non
         raise ValueError(f"this run would need about {need / 2.0**30:.3g} GiB ({n_steps} output steps per wingbeat x "
                          f"{n_sub} RK4 sub-steps each), above the limit of {limit_gb:g} GiB (--max-memory-gb): "
                          "check the flapping frequency and --steps-per-wingbeat")
+
+
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """Bytes a part of a flight allocates, computed from sizes before anything large is allocated.
+
+    what : whose memory, for the refusal message (e.g. ``"uvlm3d lattice 200 x 200 panels"``);
+    parts : (name, bytes) pairs [B], each at its largest (e.g. ``("influence matrix", 1.3e10)``);
+    advice : what needs less memory (e.g. ``"use fewer panels, a shorter --wake-length"``).
+    """
+
+    what: str
+    parts: tuple
+    advice: str = ""
+
+    @property
+    def total(self) -> float:
+        """The sum of the parts [B]."""
+        return float(sum(b for _, b in self.parts))
+
+
+def _size(nbytes: float) -> str:
+    return f"{nbytes / GIB:.3g} GiB" if nbytes >= 0.1 * GIB else f"{nbytes / 2.0**20:.3g} MiB"
+
+
+def check_total_memory(estimates, limit_gb: float, advice: str = "use fewer --steps-per-wingbeat") -> float:
+    """Refuse (ValueError, one line) a flight whose estimates' sum exceeds ``limit_gb`` GiB; returns the
+    sum [B]. ``estimates``: :class:`MemoryEstimate` s, the model's first: the message names each one's
+    largest parts and the first one's advice (``advice`` when it has none)."""
+    estimates = [e for e in estimates if e is not None]
+    need = float(sum(e.total for e in estimates))
+    if need <= limit_gb * GIB:
+        return need
+    groups = []
+    for e in estimates:  # each one with more than 1 % of the sum, by its largest parts
+        if e.total < 0.01 * need:
+            continue
+        parts = sorted((p for p in e.parts if p[1] >= 0.01 * need), key=lambda p: -p[1])[:4]
+        if len(e.parts) == 1 or not parts:
+            groups.append(f"{e.what} {_size(e.total)}")
+        else:
+            groups.append(f"{e.what}: " + ", ".join(f"{name} {_size(b)}" for name, b in parts))
+    hint = next((e.advice for e in estimates if e.advice), advice)
+    raise ValueError(f"this flight would need about {need / GIB:.3g} GiB ({'; '.join(groups)}), above the limit of "
+                     f"{limit_gb:g} GiB (--max-memory-gb); {hint}, or raise --max-memory-gb")
+
+
+def sample_bytes(model, n_points: float) -> float:
+    """Peak bytes of sampling ``model``'s mode shapes at ``n_points`` new points: the element's share
+    (:data:`SAMPLE_BYTES_PER_POINT`) and the values, ∂/∂x and ∂/∂y of every mode of the model."""
+    per = SAMPLE_BYTES_PER_POINT.get(getattr(model, "element", None), max(SAMPLE_BYTES_PER_POINT.values()))
+    return float(n_points) * (per + 24.0 * float(np.size(model.omega)))
+
+
+def section_bytes(model, n_stations: float) -> float:
+    """Peak bytes of ``model.mesh.chord_sections`` at ``n_stations`` stations: about six (n_stations,
+    n_boundary_edges) temporaries."""
+    return 48.0 * float(n_stations) * float(model.mesh.boundary_edges().shape[0])
 
 
 def substeps(omega_max: float, dt: float, max_phase: float) -> int:

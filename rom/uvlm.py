@@ -44,6 +44,7 @@ from .aero import AeroModel, LoadDistribution, Prepared, no_stage_load
 from .blade_element import blade_strips
 from .kinematics import Kinematics
 from .loads import generalized_force, resultant
+from .resolution import MemoryEstimate, sample_bytes, section_bytes
 from .uvlm2d import PlateParams, UVLMParameters, backward_difference, plate_step
 
 
@@ -270,6 +271,23 @@ def load_distribution(prepared: Prepared, setup, result) -> LoadDistribution:
     return LoadDistribution(points, loads, cells)
 
 
+def memory_estimate(model, params: UVLMParameters, setup) -> MemoryEstimate:
+    """Bytes a strip-UVLM flight allocates at most (rom.aero), from sizes only: the modes sampled at
+    the n_b (2 N_p + 1) nodes and vortex points and the chord sections of the blades
+    (:func:`rom.resolution.sample_bytes`, ``section_bytes``), the blades' geometry and scratch, the
+    wakes (n_b, n_wake, 3), the panel-force history (n_steps, n_b, N_p, 2) with the final state's copy
+    of it and the state, and the load distribution made from it (n_steps, n_b N_p, 3)."""
+    nb, npan, nm = float(params.n_blades), float(params.n_panels), float(setup.structure.n_modes)
+    panels = nb * npan
+    modes = sample_bytes(model, nb * (2.0 * npan + 1.0)) + section_bytes(model, nb)
+    blades = 8.0 * (panels * (6.0 * nm + 45.0) + nb * (12.0 * 256.0 + 8.0 * nm + 20.0))
+    wake = 2.0 * 8.0 * 3.0 * nb * params.n_wake
+    history = 8.0 * setup.n_steps * panels * (2.0 * 2.0 + 3.0 + 1.0)
+    return MemoryEstimate(f"uvlm {params.n_blades} blades x {params.n_panels} panels", (
+        ("sampled modes", modes), ("blades", blades), ("wakes", wake), ("load history", history)),
+        "use fewer --blades, --panels or --wake-vortices")
+
+
 def from_config(config) -> UVLMParameters:
     return UVLMParameters(n_panels=config.panels, n_wake=config.wake_vortices, cutoff=config.cutoff,
                           n_blades=config.blades or UVLMParameters.n_blades, air_density=config.air_density)
@@ -277,4 +295,4 @@ def from_config(config) -> UVLMParameters:
 
 MODEL = AeroModel("uvlm", UVLMParameters, 200, StripKernel, prepare, strip_step_load, no_stage_load, from_config,
                   "quasi-3D unsteady vortex lattice (a 2D lattice with a free wake per blade, Sec. II B 3)",
-                  load_distribution=load_distribution, warm_start=True)
+                  load_distribution=load_distribution, warm_start=True, memory_estimate=memory_estimate)

@@ -1,6 +1,6 @@
-"""Three-dimensional unsteady ring-vortex lattice (UVLM) on the deforming modal wing (issue 9).
+"""Three-dimensional unsteady ring-vortex lattice (UVLM) on the deforming modal wing.
 
-**Experimental** (issue 9 is open). Validated (``tests/test_uvlm3d.py``, VALIDATION.md): the steady
+**Experimental.** Validated (``tests/test_uvlm3d.py``, VALIDATION.md): the steady
 lift slope of rectangles AR 1-20 (an independent horseshoe lattice, Helmbold), the near-field
 induced drag against the Trefftz-plane drag of the same span loading, the impulsively started
 high-aspect-ratio wing's mid-span section against Wagner and the 2D solver, the impulsively
@@ -15,7 +15,7 @@ met its own wake (third wingbeat) mean lift moves by up to 7 % with the step (th
 encounter is sensitive to any small change); the span efficiency of coarse lattices is above 1;
 the peak normal force in hover is 7-8 % above PteraSoftware 5.1's (``scripts/peer_pterasoftware.py``,
 its cause in ``scripts/peer_pterasoftware_budget.py``; mean lift within 3 %). ``prepare`` logs a
-warning.
+warning once its inputs are checked.
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Sec. 13.12, on the actual planform and the
 deformed mid-surface of a :class:`modal.ModalModel`, in the wing frame (x chordwise from the
@@ -137,6 +137,7 @@ from numba import njit, prange
 
 from .aero import AIR_DENSITY, AeroModel, Prepared, no_stage_load
 from .loads import generalized_force, resultant
+from .resolution import MemoryEstimate, sample_bytes, section_bytes
 from .uvlm2d import backward_difference
 
 FOUR_PI = 4.0 * np.pi
@@ -148,7 +149,6 @@ BOUND_CORE = 1e-3
 #: The trailing-edge ring line lies this fraction of the step's travel of the trailing edge relative
 #: to the air behind the trailing edge (K&P Sec. 13.12: 0.2-0.3; rom.uvlm2d's shed_fraction)
 SHED_FRACTION = 0.25
-MAX_WAKE_GIB = 4.0  #: refuse a wake whose arrays would need more memory [GiB]
 #: Lamb-Oseen core: r_c² = 4 λ ν t for the radius of the largest swirl (λ = 1.25643; Ramasamy & Leishman)
 LAMB_OSEEN = 1.25643
 
@@ -946,33 +946,76 @@ def mean_trailing_edge_offset(lattice: Lattice, kinematics, params: UVLM3DParame
     return out
 
 
+def wake_rows(params: UVLM3DParameters, setup) -> tuple[int, int]:
+    """(rows allocated, rows a flight can fill) of the wake: ``wake_length``, or every step of
+    ``setup.max_wb`` wingbeats when it is None; the rows filled are at most the steps flown."""
+    steps = setup.max_wb * setup.n_steps
+    n_max = int(params.wake_length) if params.wake_length is not None else steps
+    return n_max, min(n_max, steps)
+
+
+def memory_estimate(model, params: UVLM3DParameters, setup) -> MemoryEstimate:
+    """Bytes a flight of this lattice allocates at most (rom.aero), from sizes only (floats: any size).
+
+    With P = nc ns panels, S = (nc + 1) ns + nc (ns + 1) bound segments and N_w wake rows: the
+    influence matrix A (P, P) and, while :func:`ring_matrix` assembles it, the normal influence of
+    every bound segment (P, S > P; A's LU copy in ``np.linalg.solve``, (P, P), is made after that
+    is freed), in :func:`added_mass` and at every step; the wake: the state's corner
+    lines, strengths and segment table (rows allocated, :func:`new_state`) and each step's wing-frame
+    copy, single-precision segments and corner velocities (rows filled); the lattice: corners,
+    load points and their modes, each step's deformed lattice, targets and velocities, the
+    rotations of the output steps; the modes sampled at the (nc + 1)(ns + 1) corners and the chord
+    sections of the ns + 1 stations (:func:`rom.resolution.sample_bytes`, ``section_bytes``).
+    """
+    nc, ns = float(params.chordwise_panels), float(params.spanwise_panels)
+    nm = float(setup.structure.n_modes)
+    n_max, n_fill = (float(n) for n in wake_rows(params, setup))
+    npan = nc * ns
+    n_corner = (nc + 1.0) * (ns + 1.0)
+    n_load = nc * ns + nc * (ns + 1.0)
+    n_bseg = (nc + 1.0) * ns + nc * (ns + 1.0)
+    n_wing = npan + n_load
+    matrix = 8.0 * npan * npan
+    table = 8.0 * npan * n_bseg
+    wake_segments = lambda rows: (rows + 1.0) * ns + rows * (ns + 1.0)  # noqa: E731
+    wake = (8.0 * (3.0 * (n_max + 1.0) * (ns + 1.0) + n_max * ns + 8.0 * (wake_segments(n_max) + n_bseg))
+            + 48.0 * (n_fill + 1.0) * (ns + 1.0) + 32.0 * (wake_segments(n_fill) + n_bseg))
+    lattice = (8.0 * (n_corner * (6.0 * (2.0 + nm) + 8.0) + 16.0 * npan + 12.0 * n_wing + n_load * (nm + 15.0)
+                      + 24.0 * n_bseg + 4.0 * npan * nm + 24.0 * setup.n_steps + 4.0 * 256.0 * 3.0 * (ns + 1.0)))
+    modes = sample_bytes(model, n_corner) + section_bytes(model, ns + 1.0)
+    return MemoryEstimate(f"uvlm3d lattice {params.chordwise_panels} x {params.spanwise_panels} panels", (
+        ("influence matrix", matrix), ("segment influences", table),
+        ("wake", wake), ("lattice", lattice), ("sampled modes", modes)),
+        "use fewer panels, a shorter --wake-length")
+
+
 def prepare(model, params: UVLM3DParameters, setup) -> Prepared:
     """The lattice of the planform with the retained modes at its corners, the rotation and free
-    stream at the output steps, the time-step check and M_a (rom.aero)."""
-    if params.wake_length is None and params.wake_viscosity == 0.0 and params.freestream_speed == 0.0:
-        log.warning("uvlm3d is experimental (issue 9): in hover its whole free wake turns chaotic once the wing "
-                    "meets the wake of its previous wingbeat, so the loads get rough and no periodic state exists; "
-                    "use --wake-length 36 (half a wingbeat at 72 steps) or --wake-viscosity 6e-5 (VALIDATION.md)")
-    else:
-        log.warning("uvlm3d is experimental (issue 9): validated against PteraSoftware in hover and after an "
-                    "impulsive start; see VALIDATION.md for its limits")
+    stream at the output steps, the time-step check and M_a (rom.aero); the flight's memory was
+    checked before (:func:`memory_estimate`). Logs the model's experimental status once every input
+    is checked, just before the flight runs."""
     nm = setup.structure.n_modes
     lattice = wing_lattice(model, params, nm)
     panels_per_step = check_time_step(lattice, setup.kinematics, params, setup.dt)
     t = np.arange(setup.n_steps) * setup.dt
     rot = setup.kinematics.rotation(t)
     frame = np.concatenate([rot, np.broadcast_to(params.freestream, (setup.n_steps, 1, 3))], axis=1)
-    n_max = int(params.wake_length) if params.wake_length is not None else setup.max_wb * setup.n_steps
+    n_max = wake_rows(params, setup)[0]
     nc, ns = lattice.shape
-    gib = 8.0 * ((n_max + 1) * (ns + 1) * 3 + n_max * ns + 8 * ((n_max + 1) * ns + n_max * (ns + 1))) / 2**30
-    if gib > MAX_WAKE_GIB:
-        raise ValueError(f"wake_length: keeping {n_max} wake rows needs {gib:.3g} GiB; give a smaller --wake-length")
     offset = mean_trailing_edge_offset(lattice, setup.kinematics, params, setup.dt)
     ma = added_mass(lattice.corners, lattice.load_phi, float(params.air_density), BOUND_CORE * lattice.mean_chord,
                     offset) if params.implicit_added_mass else np.zeros((nm, nm))
     kernel = make_kernel(lattice, frame, params.air_density, params.core_radius, setup.dt, params.free_wake, ma,
                          params.wake_viscosity)
-    return Prepared(kernel, new_state(lattice, n_max, nm), ma, {
+    state = new_state(lattice, n_max, nm)
+    if params.wake_length is None and params.wake_viscosity == 0.0 and params.freestream_speed == 0.0:
+        log.warning("uvlm3d is experimental: in hover its whole free wake turns chaotic once the wing meets the "
+                    "wake of its previous wingbeat, so the loads get rough and no periodic state exists; use "
+                    "--wake-length 36 (half a wingbeat at 72 steps) or --wake-viscosity 6e-5 (VALIDATION.md)")
+    else:
+        log.warning("uvlm3d is experimental: validated against PteraSoftware in hover and after an impulsive "
+                    "start; see VALIDATION.md for its limits")
+    return Prepared(kernel, state, ma, {
         "n_blades": ns, "chordwise_panels": nc, "spanwise_panels": ns, "core_radius": params.core_radius,
         "wake_length": params.wake_length, "freestream_mps": params.freestream.tolist(),
         "wake_panels_per_step": panels_per_step, "added_mass_diagonal": np.diag(ma).tolist()})
@@ -989,4 +1032,4 @@ def from_config(config) -> UVLM3DParameters:
 
 MODEL = AeroModel("uvlm3d", UVLM3DParameters, 72, Lattice3DKernel, prepare, uvlm3d_step_load, no_stage_load,
                   from_config, "EXPERIMENTAL 3D unsteady ring-vortex lattice with a free wake (Katz & Plotkin 13.12; "
-                  "issue 9 open; in hover use --wake-length 36, VALIDATION.md)")
+                  "in hover use --wake-length 36, VALIDATION.md)", memory_estimate=memory_estimate)
