@@ -47,10 +47,10 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
 def _flight_inputs(args):
     """The run configuration, everything a flight needs and its probes, validated before it runs."""
     from .config import config_from_cli
-    from .outputs import check_output_options
+    from .outputs import OutputOptions
 
     config = config_from_cli(args)
-    return config, config.inputs(), check_output_options(args)
+    return config, config.inputs(), OutputOptions.from_cli(args)
 
 
 def _relocated(value, stage: Path, out: Path):
@@ -70,11 +70,11 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
     from .config import resolution_check
     from .outputs import check_probes, write_flight_outputs
 
-    config, built, probes = inputs
+    config, built, options = inputs
     if config.retain > model.n_modes:
         raise ValueError(f"--retain {config.retain} exceeds the {model.n_modes} modes in the modal model")
-    if probes:
-        check_probes(model, probes)  # on the wing, before the flight
+    if options.probes:
+        check_probes(model, list(options.probes))  # on the wing, before the flight
     out.mkdir(parents=True, exist_ok=True)
     result = config.fly(model, built)
     summary = result.summary()
@@ -82,10 +82,10 @@ def _fly_and_write(model, args, inputs, out: Path, label: str) -> dict:
         summary["resolution_check"] = resolution_check(config, model, result)
     with writing(out / "history.csv"):  # a write error that names no file is named by the one written
         summary["history"] = result.save_history(out / "history.csv")
-    extra = write_flight_outputs(model, result, built[0], args, out, label)
+    extra = write_flight_outputs(model, result, built, options, out, label, damping=config.damping)
     summary.update({k: v for k, v in extra.items() if k != "files"})
     summary["outputs"] = extra["files"]
-    if not args.no_plots:
+    if options.plots:
         from .plots import write_flight_plots
 
         summary["plots"] = write_flight_plots(model, {label: result}, out)

@@ -1,7 +1,6 @@
 """The 3D UVLM's lattice time series (rom/lattice_vtk.py): valid VTK files, the flight's loads, the wing's
 surface, the wake's growth and shedding, bad input."""
 
-import argparse
 import base64
 import itertools
 import xml.etree.ElementTree as ET
@@ -69,14 +68,8 @@ def flight(flexible):
 def series(flexible, flight, tmp_path_factory):
     """lattice.pvd and wing.pvd (one frame per step) of the flight, through write_flight_outputs."""
     out = tmp_path_factory.mktemp("lattice")
-    parser = argparse.ArgumentParser()
-    outputs.add_output_options(parser)
-    parser.add_argument("--no-plots", action="store_true")
-    args = parser.parse_args(["--animate", "--frames", str(STEPS), "--no-plots"])
-    for name, value in (("model", "uvlm3d"), ("chordwise_panels", NC), ("spanwise_panels", NS), ("retain", 2),
-                        ("damping", None)):
-        setattr(args, name, value)
-    files = outputs.write_flight_outputs(flexible, flight, PAPER, args, out)["files"]
+    options = outputs.OutputOptions(animate=True, frames=STEPS, plots=False)
+    files = outputs.write_flight_outputs(flexible, flight, (PAPER, PARAMS, None), options, out)["files"]
     return out, files
 
 

@@ -210,11 +210,11 @@ def test_probes_file_and_options(tmp_path, rect):
     parser = argparse.ArgumentParser()
     outputs.add_output_options(parser)
     args = parser.parse_args(["--probe", "0.01", "0.02", "--probes", str(path)])
-    probes = outputs.probes_from_args(args)
+    probes = list(outputs.OutputOptions.from_cli(args).probes)
     assert [p.name for p in probes] == ["p1", "d1", "d2"] and probes[1] == pr.Probe("d1", 0.005, 0.01)
     assert pr.check_probes(rect, probes).shape == (3, 2)
     with pytest.raises(ValueError, match="probe 'p1'"):
-        outputs.probes_from_args(parser.parse_args(["--probe", "a", "0"]))
+        outputs.OutputOptions.from_cli(parser.parse_args(["--probe", "a", "0"]))
     with pytest.raises(ValueError, match="probe 'd1': duplicate"):
         pr.check_probes(rect, probes + [pr.Probe("d1", 0.01, 0.01)])
 
@@ -225,13 +225,14 @@ def test_write_flight_outputs_writes_what_the_options_ask(rect, flight, tmp_path
     parser = argparse.ArgumentParser()
     outputs.add_output_options(parser)
     parser.add_argument("--no-plots", action="store_true")
-    args = parser.parse_args(["--probe", "0.02", "0.05", "--animate", "--frames", "3"])
-    out = outputs.write_flight_outputs(rect, flight, Kinematics.harmonic(), args, tmp_path)
+    options = outputs.OutputOptions.from_cli(parser.parse_args(["--probe", "0.02", "0.05", "--animate", "--frames", "3"]))
+    out = outputs.write_flight_outputs(rect, flight, (Kinematics.harmonic(), None, None), options, tmp_path)
     files = out["files"]
     assert {"peak_strain_vtu", "peak_strain_png", "probes", "animation_pvd", "animation_gif"} <= set(files)
     assert all((tmp_path / name).exists() for name in ("probes.csv", "wing.pvd", "wing_0002.vtu", "wing.gif"))
     assert out["peak_surface_strain"] == pytest.approx(pr.peak_strain_map(rect, flight).peak)
-    plain = outputs.write_flight_outputs(rect, flight, Kinematics.harmonic(), parser.parse_args(["--no-plots"]), tmp_path / "b")
+    plain = outputs.write_flight_outputs(rect, flight, (Kinematics.harmonic(), None, None),
+                                         outputs.OutputOptions.from_cli(parser.parse_args(["--no-plots"])), tmp_path / "b")
     assert set(plain["files"]) == {"peak_strain_vtu"}
     with pytest.raises(ValueError, match="--frames must be a positive integer"):
-        outputs.check_output_options(parser.parse_args(["--animate", "--frames", "0"]))
+        outputs.OutputOptions.from_cli(parser.parse_args(["--animate", "--frames", "0"]))
