@@ -10,7 +10,7 @@ with κ = (w_xx, w_yy, 2 w_xy) and D̄(θ) the principal stiffness turned by the
 (:func:`~modal.material.rotated_bending_stiffness`); the isotropic D̄ gives the forms above.
 
 The default element is the conforming C¹ quintic Argyris triangle (21 DOFs). The convergence
-study (``scripts/element_convergence.py``, results in ``VALIDATION.md``) shows that on the
+study (``scripts/validation/element_convergence.py``, results in ``VALIDATION.md``) shows that on the
 paper's 5 x 2 cm plate it reaches f₁, f₂ within 0.05 % with about 500 DOFs, while the
 non-conforming Morley triangle needs more than 10 000 DOFs for 0.15 %: both converge at about
 O(h²) here, the rate being limited by the corner singularities where the clamped edge meets the

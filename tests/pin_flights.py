@@ -4,7 +4,7 @@ Writes ``tests/data/flight_pins.npz``, which ``tests/test_pins.py`` compares eve
 1e-8 relative. Regenerate it only on purpose (a deliberate change of results), and say why in the
 commit and CHANGELOG.md:
 
-    python scripts/pin_flights.py
+    python tests/pin_flights.py
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-OUT = Path(__file__).resolve().parents[1] / "tests" / "data" / "flight_pins.npz"
+OUT = Path(__file__).resolve().parent / "data" / "flight_pins.npz"
 FIELDS = ("time", "q", "dq", "ddq", "deflection_te_root", "deflection_te_tip", "force_wing", "force_inertial",
           "moment_inertial", "moment_aero", "moment_total", "power", "convergence")
 WINGS = {"flexible": 7.3e7, "medium": 1.365e8, "stiff": 2.4e8}

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 from flapwing import modal
 from flapwing.rom.blade_element import DBETParameters, blade_geometry
@@ -235,19 +236,13 @@ def test_bad_parameters(kwargs, match):
 
 
 def test_printed_equations_do_not_give_the_papers_lift():
-    """``scripts/dbet_printed_equations.py`` (VALIDATION.md, "The printed Eqs. 20-21 and the lift
+    """``scripts/paper/dbet_printed_equations.py`` (VALIDATION.md, "The printed Eqs. 20-21 and the lift
     trend"): with the printed resolution the normal force does not reverse with the angle of attack,
     so the two half-strokes' lift cancels: exactly (by symmetry) on the rigid wing, to under 8 % of
     the geometric lift on the flexible one; and wing-frame F_z never changes sign on the rigid wing
     (the geometric F_z swings between ±5.4 mN).
     The paper's ROMs fly with a lift near the CFD's, so its DBET did not use Eqs. 20-21 as printed."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parent.parent / "scripts" / "dbet_printed_equations.py"
-    spec = importlib.util.spec_from_file_location("dbet_printed_equations", path)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = load_script("scripts/paper/dbet_printed_equations.py")
     r = script.main()["wings"]
     for name in ("flexible", "medium", "stiff", "rigid"):
         geometric, printed = r[name]["geometric"], r[name]["printed"]

@@ -1,4 +1,4 @@
-"""The 3D ring-vortex UVLM beside PteraSoftware 5.1 (scripts/peer_pterasoftware.py, issue 9).
+"""The 3D ring-vortex UVLM beside PteraSoftware 5.1 (scripts/peers/peer_pterasoftware.py, issue 9).
 
 Slow, and skipped without the optional extra (``pip install -e ".[peers]"``). The reduced case
 (10 chordwise x 5 spanwise panels, 72 steps per wingbeat, 2 wingbeats from rest, free stream 1 %
@@ -9,20 +9,13 @@ stated there for the reasons stated there.
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "peer_pterasoftware.py"
+from conftest import load_script
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("peer_pterasoftware", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/peers/peer_pterasoftware.py")
 
 
 def test_bad_input_refused_before_any_run():
@@ -90,15 +83,13 @@ def test_reduced_case_against_pterasoftware(reduced):
 @pytest.mark.slow
 def test_budget_closes_on_pterasoftware():
     """Ours with PteraSoftware's three modelling choices (its bound core, its age-grown wake cores,
-    its force formula: scripts/peer_pterasoftware_budget.py, VALIDATION.md) reproduces
+    its force formula: scripts/peers/peer_pterasoftware_budget.py, VALIDATION.md) reproduces
     PteraSoftware, while ours as committed is above it in peak F_z. 10 x 5 panels, 72 steps, 2
     wingbeats, V = 1e-4 U_tip, wingbeat 2 (2026-12-15: PteraSoftware 2.043 mN mean lift, 4.309 mN
     peak; ours +2.5 %, +7.7 %; ours with its choices +0.2 %, +0.4 %; full case -1.2 %, -0.7 %);
     about 30 s."""
     _peer_with_pterasoftware()
-    spec = importlib.util.spec_from_file_location("peer_pterasoftware_budget", SCRIPT.parent / "peer_pterasoftware_budget.py")
-    budget = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(budget)
+    budget = load_script("scripts/peers/peer_pterasoftware_budget.py")
     r = budget.closure(10, 5, 72, 2)
     ptera, ours, closed = (r[k][1] for k in ("ptera", "ours", "ours with PteraSoftware's choices"))
     assert closed[0] == pytest.approx(ptera[0], rel=0.02)
@@ -109,7 +100,7 @@ def test_budget_closes_on_pterasoftware():
 @pytest.mark.slow
 def test_impulsive_start_against_pterasoftware():
     """Impulsively started flat rectangle, AR 4, α = 5°, 4 x 8 panels, U dt = c/4, free wake in both,
-    10 chords (scripts/peer_impulsive_start.py --fast; about 5 s once PteraSoftware's kernels are
+    10 chords (scripts/peers/peer_impulsive_start.py --fast; about 5 s once PteraSoftware's kernels are
     compiled). Measured 2026-12-15 (uvlm3d sha256 b5e5a3a8...): C_L ours / Ptera - 1 = +0.03, -0.38,
     -0.73, -0.79 % at s = 1, 2, 5, 10 chords (the largest difference from s = 1 on, 0.79 % of
     PteraSoftware's last C_L: its bound and wake cores and its force formula, VALIDATION.md). The
@@ -127,9 +118,7 @@ def test_impulsive_start_against_pterasoftware():
     directly (a different chord, span or spacing). The build-up bound alone would pass the last two
     (1.1 and 1.0 %), which the first-step checks catch."""
     _peer_with_pterasoftware()
-    spec = importlib.util.spec_from_file_location("peer_impulsive_start", SCRIPT.parent / "peer_impulsive_start.py")
-    imp = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(imp)
+    imp = load_script("scripts/peers/peer_impulsive_start.py")
     r = imp.compare(4.0, 4, 8, 10.0)
     s, runs = r["summary"], r["runs"]
     assert s["geometry_max_m"] < 1e-12
@@ -146,9 +135,7 @@ def test_impulsive_start_against_pterasoftware():
 
 
 def test_impulsive_start_bad_input_refused_before_any_run():
-    spec = importlib.util.spec_from_file_location("peer_impulsive_start", SCRIPT.parent / "peer_impulsive_start.py")
-    imp = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(imp)
+    imp = load_script("scripts/peers/peer_impulsive_start.py")
     with pytest.raises(ValueError, match="spanwise_panels"):
         imp.ptera_impulsive(4.0, 4, 0, 10.0)
     with pytest.raises(ValueError, match="alpha_deg"):

@@ -1,19 +1,16 @@
-"""Regression pins: every flight of ``scripts/pin_flights.py`` equals its stored histories to 1e-8.
+"""Regression pins: every flight of ``tests/pin_flights.py`` equals its stored histories to 1e-8.
 
 The pins (``tests/data/flight_pins.npz``) were written by the code before the one-integrator
 restructuring (DBET, the strip UVLM and vacuum of the paper's three wings, a DBET variant and two
 small UVLM runs, one with plain explicit staggering). Regenerate them only for a deliberate
-change of results: ``python scripts/pin_flights.py``.
+change of results: ``python tests/pin_flights.py``.
 """
 
-import sys
 from pathlib import Path
 
 import numpy as np
+import pin_flights
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-import pin_flights  # noqa: E402
 
 REF = np.load(Path(__file__).parent / "data" / "flight_pins.npz")
 MODELS: dict = {}

@@ -1,20 +1,9 @@
 """Scripts are tests: the paper's wings regenerated from their moduli (acceptance of the modal stage), and the
 example veined wing (issue 11)."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
-
-
-def load_script(name):
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from conftest import load_script
 
 
 def test_paper_wings_frequencies_and_mass():
@@ -22,7 +11,7 @@ def test_paper_wings_frequencies_and_mass():
     mass 40.0 mg within 0.5 %, on the default mesh. The flexible wing's printed f2 = 52.2 Hz is
     inconsistent with sqrt(E) scaling of the other two (NOTES.md); we check it against the
     scaled value 99 sqrt(7.3e7 / 2.4e8) = 54.6 Hz instead."""
-    r = load_script("paper_wings").main()
+    r = load_script("scripts/paper/paper_wings.py").main()
     w = r["wings"]
     for name in ("flexible", "medium", "stiff"):
         assert abs(w[name]["f1_error"]) < 0.015, (name, w[name])
@@ -36,7 +25,7 @@ def test_paper_wings_frequencies_and_mass():
 
 
 def test_element_convergence_study_fast():
-    r = load_script("element_convergence").main(fast=True)
+    r = load_script("scripts/validation/element_convergence.py").main(fast=True)
     arg, mor = r["structured"]["argyris"], r["structured"]["morley"]
     assert 1.2 < arg["rate_f1"] < 2.6 and 1.6 < mor["rate_f1"] < 2.3
     # at equal DOFs (about 700) Argyris is far more accurate than Morley
@@ -47,7 +36,7 @@ def test_element_convergence_study_fast():
 def test_paper_flights_dbet_reproduces_the_stated_trends():
     """Sec. IV trends that DBET reproduces (VALIDATION.md lists the two it does not): deflection
     and F_x fall with stiffness, power rises with stiffness, tip above root."""
-    r = load_script("paper_flights").main("dbet", output=None)["dbet"]
+    r = load_script("scripts/paper/paper_flights.py").main("dbet", output=None)["dbet"]
     names = ("flexible", "medium", "stiff")
     tip = [r[n]["tip_te_peak_deflection_m"] for n in names]
     fx = [r[n]["peak_wing_force_n"][0] for n in names]
@@ -77,7 +66,7 @@ def _tube_vein_mass(vein) -> float:
 @pytest.fixture(scope="module")
 def veined_example(tmp_path_factory):
     out = tmp_path_factory.mktemp("veined") / "out"
-    script = load_script("veined_wing")
+    script = load_script("scripts/examples/veined_wing.py")
     return script, out, script.main(str(out), size=4e-4, wingbeats=3, plots=False)
 
 

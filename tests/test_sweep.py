@@ -311,7 +311,7 @@ def test_a_sweep_over_vein_stiffness_flies_the_veined_wing(tmp_path):
     a higher f1 and a smaller tip deflection, and the same wing without veins is a different model."""
     from flapwing.modal.veins import Vein, read_veins
 
-    membrane = {"modulus": 3e9, "density": 1200.0, "thickness": 2e-6, "poisson": 0.3}  # scripts/veined_wing.py's
+    membrane = {"modulus": 3e9, "density": 1200.0, "thickness": 2e-6, "poisson": 0.3}  # scripts/examples/veined_wing.py's
     flight = {"frequency_hz": 200.0, "roll_amplitude_deg": 70.0, "pitch_amplitude_deg": 45.0, "wingbeats": 2}
     spec = {"base": {"mesh": "fruitfly_veined", "veins": "fruitfly_veined", **membrane, **flight},
             "grid": {"vein_stiffness_scale": [0.5, 2.0]}, "cases": [{"veins": None}]}

@@ -8,7 +8,7 @@ impulsive start, and Kelvin's theorem. c = U = rho = 1, cut-off 1e-3 c (the pote
 unless stated; the paper's cut-off 0.25 c is characterised in test_paper_cutoff_leaves_...
 
 Measured errors and the reasons behind the tolerances are in VALIDATION.md and
-scripts/uvlm2d_validation.py. Two first-order errors dominate: the pressure's unsteady term
+scripts/validation/uvlm2d_validation.py. Two first-order errors dominate: the pressure's unsteady term
 sum_{j<=i} Gamma_j over-counts the added-mass lift by about rho (ds/2) dGamma_b/dt (amplitude
 +3 % at k = 1 with 20 panels; it halves with the panel length), and the lumped-vortex wake is
 consistent only for U dt ~ panel length (refining dt alone at fixed panels does not converge).
@@ -16,6 +16,7 @@ consistent only for U dt ~ panel length (refining dt alone at fixed panels does 
 
 import numpy as np
 import pytest
+from conftest import load_script
 from scipy.integrate import quad
 from scipy.special import hankel2, sici
 
@@ -308,13 +309,7 @@ def test_simulate_plate_rejects_bad_input():
 
 # ------------------------------------------------------------------ the validation script
 def test_validation_script_fast(tmp_path):
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parent.parent / "scripts" / "uvlm2d_validation.py"
-    spec = importlib.util.spec_from_file_location("uvlm2d_validation", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_script("scripts/validation/uvlm2d_validation.py")
     r = mod.main(fast=True)
     assert r["wagner"][0]["max_err_exact_1_30"] < 0.015 and r["wagner"][0]["kelvin"] < 1e-12
     for t in r["theodorsen"]:

@@ -139,18 +139,14 @@ def wagner(s):
 def test_impulsive_start_follows_katz_and_plotkins_program_16():
     """Katz & Plotkin's own 3D example (Low-Speed Aerodynamics, 2nd ed., Program 16, the unsteady
     rectangular lifting surface, run with its printed inputs: AR 8, α = 5°, 4 x 13 panels per half,
-    U dt = c/16, 10 chords; its printed C_L, scripts/kp_impulsive_start.py): ours on the same lattice
+    U dt = c/16, 10 chords; its printed C_L, scripts/validation/kp_impulsive_start.py): ours on the same lattice
     (whole span, prescribed wake) follows its build-up within 1 % from one chord of travel on (measured
     0.52 % at s = 0.94, then 0.33 % at most), and the first step's added-mass spike within 2 %
     (measured -0.85 %). The steps in between (s = 0.12-0.9) are up to 8 % apart: Program 16 sheds at
     0.3 of the step's travel, ours at 0.25, and differentiates the potential at first order."""
-    import importlib.util
-    from pathlib import Path
+    from conftest import load_script  # here: scripts/peers/peer_impulsive_start.py imports this file
 
-    path = Path(__file__).resolve().parents[1] / "scripts" / "kp_impulsive_start.py"
-    spec = importlib.util.spec_from_file_location("kp_impulsive_start", path)
-    kp = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(kp)
+    kp = load_script("scripts/validation/kp_impulsive_start.py")
     res = kp.compare(kp.ours(free_wake=False))
     assert abs(res[1][2]) < 0.02
     late = [d for k, (_, _, d) in res.items() if k >= 16]
@@ -444,7 +440,7 @@ def test_stiff_wing_is_periodic_with_half_a_wingbeat_of_wake_and_chaotic_with_al
     of the peak); with the whole wake the wing meets the tangle of its earlier wakes from the third
     wingbeat on, q changes by 30-80 % from one wingbeat to the next and F_z is rough (the wake's
     sensitivity: a 1e-10 m perturbation of the rigid wing's wake reaches the size of the force
-    within three wingbeats, scripts/uvlm3d_validation.py); with wake cores that grow with age
+    within three wingbeats, scripts/validation/uvlm3d_validation.py); with wake cores that grow with age
     (``wake_viscosity``) the whole wake's loads are smooth again."""
     stiff = modal.plate_modes(MESH, modal.PlateMaterial(2.4e8, 235.5, 0.17e-3), 2)
     short = UVLM3DParameters(chordwise_panels=4, spanwise_panels=4, wake_length=36)

@@ -9,7 +9,7 @@ as ``flapwing modes`` computes by default), flapping at 200 Hz with DBET. Times,
 * the whole ``flapwing fly MODES -o OUT --frequency 200 --json`` in this process (``cli.main``:
   flight, half-resolution check, history, strain map, plots), with and without ``--animate``.
 
-    python scripts/bench_animate.py [--repeat 3] [--frames 50]
+    python scripts/benchmarks/bench_animate.py [--repeat 3] [--frames 50]
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Reports, after one warm-up run (numba compilation, cached on disk afterwards), t
 median of N runs of (a) the compiled time integration alone, per wingbeat, and (b) the whole
 `rom.flight.fly` call (blade geometry, integration to steady state, outputs), per wingbeat.
 
-    python scripts/bench_dbet.py [--repeat 20]
+    python scripts/benchmarks/bench_dbet.py [--repeat 20]
 """
 
 from __future__ import annotations

@@ -13,10 +13,10 @@ Per mesh, best and median of N runs in one process after one warm-up (imports ex
   and imports included (best of ``--cli-repeat``).
 
 The top-level ``best_s`` / ``median_s`` are the default mesh's ``stage_s`` (read by
-``scripts/benchmarks.py``). The 1-minute load average is recorded: on a shared machine it says how
+``scripts/benchmarks/benchmarks.py``). The 1-minute load average is recorded: on a shared machine it says how
 much to trust the numbers.
 
-    python scripts/bench_modal.py [--repeat 10] [--parts] [--reference] [--cli]
+    python scripts/benchmarks/bench_modal.py [--repeat 10] [--parts] [--reference] [--cli]
 """
 
 from __future__ import annotations

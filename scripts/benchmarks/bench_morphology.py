@@ -5,7 +5,7 @@ once per geometry, on a process pool) and flies it (DBET to steady state), then 
 resumes with nothing to do. Reports the whole sweep's time and where it goes (modal stage:
 outline, mesh and FE solve of every wing; the flights: the rest), and the resume's.
 
-    python scripts/bench_morphology.py [--aspect-ratios 25] [--r2s 20] [--workers N] [-o FOLDER]
+    python scripts/benchmarks/bench_morphology.py [--aspect-ratios 25] [--r2s 20] [--workers N] [-o FOLDER]
 
 Target (issue 13): at most 2 min on the 2-core benchmark machine.
 """

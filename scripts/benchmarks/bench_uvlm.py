@@ -12,7 +12,7 @@ LU solve (2/3)(N_p+1)^3 + 2 (N_p+1)^2; wake convection 10 (N_w+1)(N_w+1+N_p) as 
 evaluated twice (the symmetric self-induction of rom.uvlm2d evaluates each wake pair once, with 16
 flops for both ends, so the rate below counts the work of the plain sum).
 
-    python scripts/bench_uvlm.py [--repeat 5]
+    python scripts/benchmarks/bench_uvlm.py [--repeat 5]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ less when its 0.1 Hz neighbour ran before it, so a subset of every n-th frequenc
 ``--sweeps-only`` skips the per-wingbeat and modal benchmarks (the summary then keeps their rows
 from the last full run).
 
-    python scripts/benchmarks.py [--uvlm-stride 1] [--sweeps-only] [--no-write]
+    python scripts/benchmarks/benchmarks.py [--uvlm-stride 1] [--sweeps-only] [--no-write]
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from pathlib import Path
 from flapwing.rom.sweep import paper_study, run_sweep
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]  # the repository root (this file is scripts/benchmarks/benchmarks.py)
 PAPER = {"dbet_s_per_wingbeat": 0.093, "uvlm_s_per_wingbeat": 2.5, "dbet_sweep_s": 16.3 * 60, "uvlm_sweep_s": 7.3 * 3600}
 
 
@@ -91,7 +92,8 @@ def table(r: dict, old: dict | None = None) -> str:
          lambda: f"{uvlm_label} ({u['mean_wingbeats']:.2f} wingbeats per case)", "7.3 h")]]
     lines = ["| what | this machine | paper (MATLAB, i9-9900K) |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
-    return (f"Command: `python scripts/benchmarks.py` ({r['date']}, {r['machine']})\n\n" + "\n".join(lines) + "\n")
+    return (f"Command: `python scripts/benchmarks/benchmarks.py` ({r['date']}, {r['machine']})\n\n"
+            + "\n".join(lines) + "\n")
 
 
 def _old_rows(text: str) -> dict:
@@ -101,7 +103,7 @@ def _old_rows(text: str) -> dict:
     return dict(rows)
 
 
-def write(r: dict, path: Path = HERE.parent / "BENCHMARKS.md") -> None:
+def write(r: dict, path: Path = ROOT / "BENCHMARKS.md") -> None:
     text = path.read_text()
     block = f"<!-- summary -->\n## Summary\n\n{table(r, _old_rows(text))}<!-- /summary -->"
     if "<!-- summary -->" in text:

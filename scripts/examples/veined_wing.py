@@ -1,8 +1,8 @@
 """The shipped example veined wing (issue 11): mesh it, compute its modes with and without the veins,
 fly it, and plot the modes with the veins drawn.
 
-    python scripts/veined_wing.py -o OUT [--size S] [--model dbet|uvlm] [--wingbeats N] [--overwrite]
-    python scripts/veined_wing.py --benchmark [--repeat 7]      # BENCHMARKS.md, "Modes of the example veined wing"
+    python scripts/examples/veined_wing.py -o OUT [--size S] [--model dbet|uvlm] [--wingbeats N] [--overwrite]
+    python scripts/examples/veined_wing.py --benchmark [--repeat 7]      # BENCHMARKS.md, "Modes of the example veined wing"
 
 The wing is ``meshes/fruitfly_veined.json``: the model *Drosophila* outline with an **illustrative**
 vein layout (10 tube veins, section properties in the file; see ``meshes/README.md``). Steps:

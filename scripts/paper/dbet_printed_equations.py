@@ -12,7 +12,7 @@ peak normal force |F_z| (wing frame), mean lift and mean power, and writes it as
 Also, one way (not coupled), the mean lift of a third reading: the printed magnitudes with the
 normal force turned to follow the flow (:func:`signed_printed_lift`).
 
-    python scripts/dbet_printed_equations.py [--sweep] [-o dbet-printed.json]
+    python scripts/paper/dbet_printed_equations.py [--sweep] [-o dbet-printed.json]
 """
 
 from __future__ import annotations

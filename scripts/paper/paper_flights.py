@@ -9,8 +9,8 @@ to measuring the angle of attack from the x axis (Eq. 19 literally) instead of t
 for UVLM the convergence under joint refinement of panels and time step, and a doubled cut-off
 (a cut-off much below 0.25 c lets the free wake roll up chaotically: no periodic steady state).
 
-    python scripts/paper_flights.py --model dbet [-o paper-dbet]
-    python scripts/paper_flights.py --model uvlm [-o paper-uvlm]
+    python scripts/paper/paper_flights.py --model dbet [-o paper-dbet]
+    python scripts/paper/paper_flights.py --model uvlm [-o paper-uvlm]
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Runs `rom.sweep` with the built-in study for DBET and, optionally, UVLM (all 2 1
 n-th frequency with --uvlm-stride), then plots peak trailing-edge tip deflection, mean lift and
 average power against f1 for each mass and model, and prints the trends VALIDATION.md states.
 
-    python scripts/paper_sweep.py -o paper-sweep [--uvlm-stride 10] [--no-uvlm]
+    python scripts/paper/paper_sweep.py -o paper-sweep [--uvlm-stride 10] [--no-uvlm]
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ Meshes the 5 x 2 cm plate with gmsh (the shipped default element size, mean chor
 the clamped-leading-edge modes for E = 7.3e7, 1.365e8 and 2.4e8 Pa (nu = 0.3), and prints f1, f2
 beside the paper's Abaqus values, and the wing mass beside 40.0 mg.
 
-    python scripts/paper_wings.py            # table on stdout
-    python scripts/paper_wings.py --json     # the same as JSON
+    python scripts/paper/paper_wings.py            # table on stdout
+    python scripts/paper/paper_wings.py --json     # the same as JSON
 """
 
 from __future__ import annotations

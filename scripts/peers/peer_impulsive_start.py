@@ -3,8 +3,8 @@
 example"; K&P's figure values are not available to us in a citable form, PteraSoftware's native
 case is this one).
 
-    python scripts/peer_impulsive_start.py OUT_DIR            # AR 4 and 8, 30 chords, about 75 s
-    python scripts/peer_impulsive_start.py OUT_DIR --fast     # AR 4 only, 10 chords, 4 x 8 panels
+    python scripts/peers/peer_impulsive_start.py OUT_DIR            # AR 4 and 8, 30 chords, about 75 s
+    python scripts/peers/peer_impulsive_start.py OUT_DIR --fast     # AR 4 only, 10 chords, 4 x 8 panels
 
 Run in the ``peers`` environment (``pip install -e ".[peers]"``, PteraSoftware >= 5.1).
 
@@ -21,7 +21,7 @@ at s = k U dt / c chords travelled (step 0: the first solve, no wake yet, s = 0+
 
 Also PteraSoftware with both of its initial cores (bound rings and newest wake rings, 0.03 c̄ by
 default) cut 30-fold (``--core-factor``, a monkey patch of its ``_collapse_geometry``, as
-scripts/peer_pterasoftware_budget.py does), to isolate the bound-core difference (ours: 0.001 c̄),
+scripts/peers/peer_pterasoftware_budget.py does), to isolate the bound-core difference (ours: 0.001 c̄),
 and the steady C_L of an independent horseshoe lattice on the same panels
 (``horseshoe_vlm`` of tests/test_uvlm3d.py). Writes cl_history.csv, cl_history.png and
 summary.json in OUT_DIR; prints the table of VALIDATION.md.
@@ -40,10 +40,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from flapwing.rom import uvlm3d
 from flapwing.rom.aero import AIR_DENSITY
 from flapwing.rom.uvlm3d import UVLM3DParameters, planform_lattice, simulate_wing
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]  # the repository root (this file is scripts/peers/peer_impulsive_start.py)
 _spec = importlib.util.spec_from_file_location("peer_pterasoftware", HERE / "peer_pterasoftware.py")
 peer = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(peer)
@@ -175,7 +177,7 @@ def ours_impulsive(aspect_ratio: float, nc: int, ns: int, chords: float, alpha_d
 @functools.cache
 def _reference():
     """tests/test_uvlm3d.py as a module: its independent horseshoe lattice and Jones's Wagner function."""
-    spec = importlib.util.spec_from_file_location("test_uvlm3d", HERE.parent / "tests" / "test_uvlm3d.py")
+    spec = importlib.util.spec_from_file_location("test_uvlm3d", ROOT / "tests" / "test_uvlm3d.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -254,7 +256,7 @@ def main(out: str | Path | None = None, fast: bool = False, free_wake: bool = Tr
     import hashlib
     import os
 
-    src = HERE.parent / "rom" / "uvlm3d.py"
+    src = Path(uvlm3d.__file__)
     results["provenance"] = {"uvlm3d_sha256": hashlib.sha256(src.read_bytes()).hexdigest(),
                              "pterasoftware": peer._version("pterasoftware"),
                              "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

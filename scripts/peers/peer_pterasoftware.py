@@ -1,8 +1,8 @@
 """Side by side: the 3D ring-vortex UVLM (rom/uvlm3d.py) and PteraSoftware 5.1 on the paper's rigid wing (issue 9).
 
-    pip install -e ".[peers]"                          # PteraSoftware >= 5.1 (best in its own venv)
-    python scripts/peer_pterasoftware.py OUT_DIR       # full case, about 5-10 min on 2 cores
-    python scripts/peer_pterasoftware.py OUT_DIR --fast   # 10 x 5 panels, 2 wingbeats, one free stream
+    pip install -e ".[peers]"                                   # PteraSoftware >= 5.1 (best in its own venv)
+    python scripts/peers/peer_pterasoftware.py OUT_DIR          # full case, about 5-10 min on 2 cores
+    python scripts/peers/peer_pterasoftware.py OUT_DIR --fast   # 10 x 5 panels, 2 wingbeats, one free stream
 
 The case: the rigid, flat 5 x 2 cm rectangle (leading edge on x = 0, root on the flapping axis),
 Table I kinematics, which are sinusoidal and so expressed exactly in PteraSoftware: roll
@@ -29,7 +29,7 @@ on a 7.3e11 Pa plate).
 
 Diagnostics (ours, at the first free stream) isolate the differences: Ω half a step back,
 PteraSoftware's bound-vortex core, PteraSoftware's load formula applied post hoc to our
-circulation, other wake cores (VALIDATION.md; scripts/peer_pterasoftware_budget.py takes the
+circulation, other wake cores (VALIDATION.md; scripts/peers/peer_pterasoftware_budget.py takes the
 difference apart completely). ``main()`` returns the numbers (dict); plotting and
 writing only when ``out`` is given; ``--timing`` only times both codes (BENCHMARKS.md).
 """
@@ -343,7 +343,9 @@ def main(out: str | Path | None = None, nc: int = 20, ns: int = 10, steps: int =
     import hashlib
     import os
 
-    source = Path(__file__).resolve().parent.parent / "rom" / "uvlm3d.py"
+    from flapwing.rom import uvlm3d
+
+    source = Path(uvlm3d.__file__)
     result = {"uvlm3d_sha256": hashlib.sha256(source.read_bytes()).hexdigest() if source.exists() else None,
               "pterasoftware": _version("pterasoftware"), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
               "load_average": os.getloadavg()[0],

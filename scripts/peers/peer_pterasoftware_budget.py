@@ -1,9 +1,9 @@
 """Why our peak normal force is above PteraSoftware 5.1's on the rigid paper wing (issue 9): a budget.
 
-    python scripts/peer_pterasoftware_budget.py OUT_DIR            # about 5 min on 2 cores
-    python scripts/peer_pterasoftware_budget.py OUT_DIR --quick    # no 288-step run, no 144-step PteraSoftware run
+    python scripts/peers/peer_pterasoftware_budget.py OUT_DIR            # about 5 min on 2 cores
+    python scripts/peers/peer_pterasoftware_budget.py OUT_DIR --quick    # no 288-step run, no 144-step PteraSoftware run
 
-The case of scripts/peer_pterasoftware.py (20 x 10 panels, Table I, free stream 1e-4 of the tip
+The case of scripts/peers/peer_pterasoftware.py (20 x 10 panels, Table I, free stream 1e-4 of the tip
 speed along +X, rigid flat 5 x 2 cm rectangle). PteraSoftware 5.1's unsteady ring-vortex solver
 differs from rom/uvlm3d.py in three modelling choices; each is put into a patched copy of our
 lattice (built here from rom/uvlm3d.py's source; the committed module is not changed) or applied
@@ -42,6 +42,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import re
 import sys
 import tempfile
 import time
@@ -50,7 +51,6 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
 _spec = importlib.util.spec_from_file_location("peer_pterasoftware", HERE / "peer_pterasoftware.py")
 peer = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(peer)
@@ -76,9 +76,9 @@ def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path,
     newest line (on the bound trailing-edge ring line) with the core of a ring one step old, as
     PteraSoftware's newest ring (so the two coincident lines have different cores); False: the bound
     core, so that they cancel but for the shed strength (as ours)."""
-    s = (ROOT / "rom" / "uvlm3d.py").read_text()
-    for rel in ("aero", "loads", "uvlm2d"):
-        s = _replace(s, f"from .{rel} import", f"from flapwing.rom.{rel} import")
+    s = Path(uvlm3d.__file__).read_text()
+    # the copy lives outside the package: its relative imports become absolute
+    s = re.sub(r"^(\s*)from \.(\w+) import", r"\1from flapwing.rom.\2 import", s, flags=re.M)
     # the segment factor of every kernel (induced velocities and the influence matrix)
     den = "((c2 + np.sqrt(abs(c4))) if c4 < 0 else np.sqrt(c2 * c2 + abs(c4)))"
     s = _replace(s, "    return (a1 * n2 - a2 * n1) / (n1 * n2 * np.sqrt(c2 * c2 + c4))",

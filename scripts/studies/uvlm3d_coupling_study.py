@@ -1,7 +1,7 @@
 """Why the coupled 3D UVLM flights with the whole wake are rough: candidate coupling schemes, measured.
 
-    python scripts/uvlm3d_coupling_study.py            # markdown table on stdout (VALIDATION.md)
-    python scripts/uvlm3d_coupling_study.py --check    # only the replica check below
+    python scripts/studies/uvlm3d_coupling_study.py            # markdown table on stdout (VALIDATION.md)
+    python scripts/studies/uvlm3d_coupling_study.py --check    # only the replica check below
 
 A Python replica of the compiled loop (:func:`rom.integrator._integrate` with the uvlm3d hooks:
 the lattice advanced once per output step, G = Q + M_a q̈_lag held over the step's RK4 sub-steps,

@@ -5,7 +5,7 @@ against the finest Argyris mesh, the observed rate, and the DOF count each needs
 gmsh meshes at element sizes c/2 ... c/10 (what `flapwing mesh` produces), which fixes the
 default size.
 
-    python scripts/element_convergence.py
+    python scripts/validation/element_convergence.py
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Katz & Plotkin's own 3D example against rom/uvlm3d.py: the impulsively started rectangular wing of
 their Program 16 (issue 9).
 
-    python scripts/kp_impulsive_start.py OUT_DIR [--free-wake]
+    python scripts/validation/kp_impulsive_start.py OUT_DIR [--free-wake]
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Program 16 "Unsteady rectangular lifting surface
 (VLM)" (Joe Katz, 1975), with the inputs as printed: aspect ratio 8 (semi-span 4 chords, its half

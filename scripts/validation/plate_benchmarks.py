@@ -3,7 +3,7 @@
 * square cantilever plate (CFFF, nu = 0.3) against Leissa (1973) and Gorman's converged values;
 * wide-plate beam limit: lambda_1 -> 1.87510^2 = 3.5160 as span / chord grows.
 
-    python scripts/plate_benchmarks.py
+    python scripts/validation/plate_benchmarks.py
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ A rigid flat plate, c = U = rho = 1, in potential flow (cut-off 1e-3 c unless st
 * a diagnostic of the pressure's unsteady term: replacing sum_{j<=i} Gamma_j by the panel-mean
   potential jump sum_{j<i} Gamma_j + Gamma_i / 2 (post hoc, from the bound-circulation history).
 
-    python scripts/uvlm2d_validation.py [out_dir] [--fast] [--json]
+    python scripts/validation/uvlm2d_validation.py [out_dir] [--fast] [--json]
 
 writes wagner.png, theodorsen.png and convergence.png into out_dir (default uvlm2d-validation/).
 """

@@ -1,6 +1,6 @@
 """The 3D ring-vortex UVLM (experimental) on the paper's wings, beside the strip UVLM and DBET.
 
-    python scripts/uvlm3d_validation.py            # markdown tables on stdout (VALIDATION.md)
+    python scripts/validation/uvlm3d_validation.py            # markdown tables on stdout (VALIDATION.md)
 
 1. Rigid wing in hover (Table I), 3 wingbeats from rest, the third reported: convergence in the
    steps per wingbeat, the panels and the wake length, and the free wake's core radius (peak

@@ -1,6 +1,6 @@
 """Validation numbers of the vein beams on the Argyris plate (VALIDATION.md, "Veins").
 
-Run from the repository root: ``python scripts/vein_validation.py`` (about 30 s on one core). The
+``python scripts/validation/vein_validation.py`` (about 30 s on one core, from any folder). The
 independent models (Ritz, composite beam, constrained plate) are those of ``tests/test_veins_fe.py``,
 which checks the same numbers with tolerances; this script prints them in full.
 """
@@ -19,7 +19,7 @@ from flapwing.modal.veins import BeamSection, Vein
 
 
 def _tests():
-    path = Path(__file__).resolve().parent.parent / "tests" / "test_veins_fe.py"
+    path = Path(__file__).resolve().parents[2] / "tests" / "test_veins_fe.py"
     spec = importlib.util.spec_from_file_location("test_veins_fe", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

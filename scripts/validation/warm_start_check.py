@@ -2,7 +2,7 @@
 worker flies them (serpentine order, each case from its predecessors' extrapolated periodic state)
 and each from rest; prints the largest relative difference of every output and the wingbeats flown.
 
-    python scripts/warm_start_check.py [--model dbet] [--f1 30 100] [--masses 40 60 80]
+    python scripts/validation/warm_start_check.py [--model dbet] [--f1 30 100] [--masses 40 60 80]
 
 Both runs use one process (no pool), so the numbers are the method's, not the chunking's.
 """
