@@ -45,7 +45,7 @@ along it, the roles exchanged; |F| is unchanged, but the normal force vanishes f
 (A = ±90°) and is even in A (it does not reverse with the angle of attack), and F·Û = C_P sin A
 cos A, so the air does work on the wing (F·V > 0) whenever sin A cos A < 0. The option exists
 only to test whether the paper's DBET used it (VALIDATION.md, "The printed Eqs. 20-21 and the
-lift trend"; ``scripts/dbet_printed_equations.py``).
+lift trend"; ``scripts/paper/dbet_printed_equations.py``).
 
 Forces act at the quarter-chord point R_qc = (x_qc, y, W_qc); they give Q_k = Σ F_z φ_k(qc)
 (Eq. 12) and M_aero = Σ R_qc × F (:mod:`rom.loads`). Arrays: (n_blades, 3) with wing-frame

@@ -13,8 +13,8 @@ steps; the second wingbeat's mean lift and peak F_z within 0.5 % from 72 to 144 
 first wingbeat's mean lift still gains about 2 % per halving of the step, and after the wing has
 met its own wake (third wingbeat) mean lift moves by up to 7 % with the step (the wake
 encounter is sensitive to any small change); the span efficiency of coarse lattices is above 1;
-the peak normal force in hover is 7-8 % above PteraSoftware 5.1's (``scripts/peer_pterasoftware.py``,
-its cause in ``scripts/peer_pterasoftware_budget.py``; mean lift within 3 %). ``prepare`` logs a
+the peak normal force in hover is 7-8 % above PteraSoftware 5.1's (``scripts/peers/peer_pterasoftware.py``,
+its cause in ``scripts/peers/peer_pterasoftware_budget.py``; mean lift within 3 %). ``prepare`` logs a
 warning once its inputs are checked.
 
 Katz & Plotkin, *Low-Speed Aerodynamics*, 2nd ed., Sec. 13.12, on the actual planform and the
