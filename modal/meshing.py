@@ -156,6 +156,65 @@ class _GmshMesh:
     surface: int
 
 
+#: Meshes expected to have more triangles than this are made by gmsh in a child process (about a
+#: second to start), which an interruption can end: a gmsh call holds its thread until it returns
+#: (10^5 triangles take 5 to 10 s), the child is terminated at once.
+CHILD_PROCESS_TRIANGLES = 20_000
+
+
+def expected_triangles(outline: Outline, size: float) -> float:
+    """About how many triangles gmsh makes of ``outline`` at element ``size`` [m]: the area over that of
+    an equilateral triangle of side ``size``."""
+    return outline.area / (math.sqrt(3.0) / 4.0 * size * size)
+
+
+def _triangulate(outline: Outline, size: float, geometry: _Geometry) -> _GmshMesh:
+    """:func:`_gmsh_triangulate` here for small meshes, in a child interpreter for large ones
+    (:data:`CHILD_PROCESS_TRIANGLES`): Ctrl-C or SIGTERM then ends the child and raises here at once.
+    The child is a plain ``python -c`` process (not multiprocessing: nothing of the caller's
+    ``__main__`` is imported again), its inputs and result pickled through its stdin and stdout."""
+    expected = expected_triangles(outline, size)
+    if expected <= CHILD_PROCESS_TRIANGLES:
+        return _gmsh_triangulate(outline, size, geometry)
+    import pickle
+    import subprocess
+    import sys
+
+    child = subprocess.Popen([sys.executable, "-c", "from flapwing.modal.meshing import _child_main; _child_main()"],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    logger.info("meshing about %.3g triangles in a child process (pid %d)", expected, child.pid)
+    try:
+        out, err = child.communicate(pickle.dumps((outline, size, geometry)))
+    except BaseException:  # an interruption: the child goes at once, whatever gmsh is doing
+        child.kill()
+        child.wait()
+        raise
+    if child.returncode != 0 or not out:
+        raise MeshingError(f"the meshing process failed (exit status {child.returncode}): "
+                           f"{' '.join(err.decode(errors='replace').split())[-300:]}")
+    ok, value = pickle.loads(out)
+    if not ok:
+        raise value
+    return value
+
+
+def _child_main() -> None:
+    """The meshing child (:func:`_triangulate`): Ctrl-C is its parent's to handle; (outline, size,
+    geometry) from stdin, (True, mesh) or (False, the MeshingError) to stdout."""
+    import pickle
+    import signal
+    import sys
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    outline, size, geometry = pickle.loads(sys.stdin.buffer.read())
+    try:
+        result = (True, _gmsh_triangulate(outline, size, geometry))
+    except MeshingError as exc:
+        result = (False, exc)
+    sys.stdout.buffer.write(pickle.dumps(result))
+    sys.stdout.buffer.flush()
+
+
 def _gmsh_triangulate(outline: Outline, size: float, geometry: _Geometry) -> _GmshMesh:
     """Mesh the outline polygon with gmsh, the interior vein pieces embedded in the surface."""
     import gmsh
@@ -349,7 +408,7 @@ def mesh_planform(
         if not Path(path).parent.is_dir():
             raise ValueError(f"cannot write a mesh to {str(path)!r}: folder {str(Path(path).parent)!r} does not exist")
     geometry = _Geometry.of(outline)
-    raw = _gmsh_triangulate(outline, size, geometry)
+    raw = _triangulate(outline, size, geometry)
     node_tags, coords, lines, line_curves, triangles = raw.node_tags, raw.coords, raw.lines, raw.line_curves, \
         raw.triangles
 

@@ -176,3 +176,22 @@ def test_run_stops_with_sigterm_and_leaves_nothing(tmp_path):
     assert proc.returncode == 143, err
     assert _messages(err) == ["flapwing: stopped by SIGTERM: flapwing-output was not written (nothing changed there)"]
     assert list(tmp_path.iterdir()) == []
+
+
+@needs_posix
+def test_mesh_of_a_fine_mesh_stops_and_ends_its_meshing_process(tmp_path):
+    """A mesh of about 10^6 triangles (minutes of gmsh) runs in a child process; Ctrl-C to the group
+    once it has started: one line, exit 130, the child ended, no mesh file nor temporary file."""
+    from flapwing.modal import meshing
+    from flapwing.modal.outline import rectangle_outline
+
+    size = 5e-5
+    assert meshing.expected_triangles(rectangle_outline(0.05, 0.02), size) > 40 * meshing.CHILD_PROCESS_TRIANGLES
+    proc = _cli(["mesh", "rectangle", "--span", "0.05", "--chord", "0.02", "--size", str(size), "-o", "fine.msh"],
+                tmp_path, new_session=True)
+    out, err = _interrupt_on(proc, "in a child process (pid", signal.SIGINT, True)
+    child = int(err.split("in a child process (pid ")[1].split(")")[0])
+    assert proc.returncode == 130, err
+    assert _messages(err) == ["flapwing: interrupted: fine.msh was not written (nothing changed there)"], err
+    assert not Path(f"/proc/{child}").exists() or "zombie" in Path(f"/proc/{child}/status").read_text().lower()
+    assert list(tmp_path.iterdir()) == []
