@@ -2,8 +2,11 @@
 
 The pins (``tests/data/flight_pins.npz``) were written by the code before the one-integrator
 restructuring (DBET, the strip UVLM and vacuum of the paper's three wings, a DBET variant and two
-small UVLM runs, one with plain explicit staggering). Regenerate them only for a deliberate
-change of results: ``python tests/pin_flights.py``.
+small UVLM runs, one with plain explicit staggering), and the two uvlm3d flights of the flexible
+wing (the whole wake in hover; a free stream with a truncated wake), which equal their pins bit for
+bit on the CPU that wrote them (numba's fastmath sums round by the host's vector width; on another
+CPU they are held to 1e-8 as the rest). Regenerate them only for a deliberate change of results:
+``python tests/pin_flights.py [CASE ...]``.
 """
 
 from pathlib import Path
@@ -27,6 +30,20 @@ def test_flight_equals_its_pin(name):
         assert got.shape == ref.shape, field
         scale = np.abs(ref).max()
         assert np.abs(got - ref).max() <= 1e-8 * scale, f"{field}: {np.abs(got - ref).max() / scale:.2e} relative"
+
+
+@pytest.mark.parametrize("name", [n for n, c in pin_flights.cases().items() if c[1] == "uvlm3d"])
+def test_uvlm3d_flight_equals_its_pin_bit_for_bit(name):
+    """Every history of the 3D lattice's flights is the pinned one exactly (np.array_equal), on the
+    CPU that wrote the pins; elsewhere the 1e-8 test above is the check."""
+    if str(REF[pin_flights.HOST_KEY]) != pin_flights.host_cpu():
+        pytest.skip(f"the uvlm3d pins were written on another CPU ({str(REF[pin_flights.HOST_KEY]).split()[0]})")
+    r = RESULTS.get(name) or pin_flights.flight(name, MODELS)
+    assert r.wingbeats_run == int(REF[f"{name}/wingbeats_run"])
+    for field in pin_flights.FIELDS:
+        got, ref = getattr(r, field), REF[f"{name}/{field}"]
+        assert got.dtype == ref.dtype and np.array_equal(got, ref), \
+            f"{field}: {np.abs(got - ref).max() / np.abs(ref).max():.2e} relative"
 
 
 @pytest.mark.parametrize("name", [n for n, c in pin_flights.cases().items() if c[1] in ("dbet", "uvlm")])
