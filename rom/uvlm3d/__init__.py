@@ -135,10 +135,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .aero import AIR_DENSITY, AeroModel, Prepared, no_stage_load
-from .loads import generalized_force, resultant
-from .resolution import MemoryEstimate, sample_bytes, section_bytes
-from .uvlm2d import backward_difference
+from ..aero import AIR_DENSITY, AeroModel, Prepared, no_stage_load
+from ..loads import generalized_force, resultant
+from ..resolution import MemoryEstimate, sample_bytes, section_bytes
+from ..uvlm2d import backward_difference
 
 FOUR_PI = 4.0 * np.pi
 TINY = 1e-30  #: guards |r| at a segment's end point (the numerator vanishes there)
