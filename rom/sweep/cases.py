@@ -18,7 +18,7 @@ from flapwing import meshes
 from flapwing.modal.material import PAPER_WING
 from flapwing.modal.planforms import FAMILIES, ParametricPlanform
 
-from ..config import OPTIONS, FlightConfig, problems
+from ..config import HARMONIC, OPTIONS, FlightConfig, problems
 
 log = logging.getLogger(__package__)
 
@@ -150,7 +150,11 @@ def unique_cases(cases: list[dict]) -> list[dict]:
 
 
 def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
-    """All cases of a sweep spec, each a complete parameter dict; checks names and ranges first.
+    """All cases of a sweep spec, each a complete parameter dict; checks names and ranges first,
+    then each case as its run would (its planform, veins and :meth:`FlightConfig.inputs
+    <rom.config.FlightConfig.inputs>`: options its kinematics file or model would ignore, the
+    minimum steps per wingbeat of its kinematics), once per distinct set of flight options, so
+    that a case that could not run as specified is refused before anything runs.
 
     Repeated cases (a value listed twice in a grid, a ``cases`` entry equal to a grid case) are
     run once: the first is kept, and the number dropped is logged. A spec of more than
@@ -213,15 +217,20 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
                 continue
             try:
                 planform_of(case)
-                flight_config(case).inputs()
+                config = flight_config(case)  # refuses the options its kinematics file or model would ignore
+                resolution = ("resolution", repr([case[k] for k in ("kinematics", *HARMONIC)]), config.output_steps)
+                if resolution in fine:  # its kinematics read and their minimum steps checked for an earlier case
+                    config.aero_parameters(), config.settings()
+                else:
+                    config.inputs()
                 if keys[2] not in fine:
                     check_case_veins(case)
-                fine.update(keys)
+                fine.update((*keys, resolution))
             except (ValueError, TypeError) as exc:
                 bad.append(f"case {i} ({_short(case)}): {exc}")
     if bad:
         more = f" (and {len(bad) - 5} more)" if len(bad) > 5 else ""
-        raise ValueError("values out of range:\n  " + "\n  ".join(bad[:5]) + more)
+        raise ValueError("cases refused before the run:\n  " + "\n  ".join(bad[:5]) + more)
     return cases
 
 
