@@ -230,7 +230,7 @@ def expand(spec: dict, max_cases: int = MAX_CASES) -> list[dict]:
                 bad.append(f"case {i} ({_short(case)}): {exc}")
     if bad:
         more = f" (and {len(bad) - 5} more)" if len(bad) > 5 else ""
-        raise ValueError("cases refused before the run:\n  " + "\n  ".join(bad[:5]) + more)
+        raise ValueError("cases refused before the run: " + "; ".join(bad[:5]) + more)  # one line
     return cases
 
 

@@ -76,8 +76,6 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
         raise ValueError(f"animate_frames must be a positive integer, got {animate_frames!r}")
     cases = expand(spec, max_cases=max_cases)
     workers = workers or os.cpu_count() or 1
-    if scheduler is None and workers > 1:
-        start_server()  # the pool's fork server: its imports overlap this process's set-up
     folder = Path(folder)
     animate = None if animate_frames is None else (str((folder / "animations").absolute()), animate_frames)
     ids = [case_id(c) for c in cases]
@@ -85,6 +83,8 @@ def run_sweep(spec: dict, folder: str | os.PathLike, *, workers: int | None = No
     prepared = False
     with stop_on_signals(), _folder_lock(folder):
         try:
+            if scheduler is None and workers > 1:
+                start_server()  # the pool's fork server: its imports overlap this process's set-up
             _prepare_folder(folder, cases, ids)
             prepared = True
             done = read_records(folder, cases, ids)

@@ -32,28 +32,29 @@ def start_server() -> None:
     """Start the fork server now, in the background (no-op where there is none, or once running):
     the first pool then forks its workers without waiting for the imports.
 
-    The server is started with SIGINT ignored: it inherits that from its first instruction on, so
-    a Ctrl-C to the process group during its imports (before multiprocessing's own code ignores
-    SIGINT there) prints no traceback of it, and its workers start with SIGINT ignored too (the
-    sweep's process stops them). SIGTERM keeps its default action: it ends a worker at once. The
-    resource tracker is started first (multiprocessing blocks both signals while it spawns it)."""
+    SIGINT is blocked in this thread while the server is spawned: the server inherits the blocked
+    mask from its first instruction on (its imports run before multiprocessing's own code ignores
+    SIGINT there), so a Ctrl-C to the process group during its start-up prints no traceback of it,
+    and its workers (which ignore SIGINT: the sweep's process stops them) inherit it too. Here a
+    SIGINT that came meanwhile is delivered once the mask is restored: the Ctrl-C is not lost. SIGTERM
+    is not blocked: it ends a worker at once. The resource tracker is started first
+    (multiprocessing blocks both signals while it spawns it, and the tracker unblocks them)."""
     if "forkserver" not in mp.get_all_start_methods():
         return
     pool_context()
     import signal
-    import threading
     from multiprocessing import forkserver, resource_tracker
 
     quiet_resource_tracker()
     resource_tracker.ensure_running()
-    if threading.current_thread() is not threading.main_thread():
+    if not hasattr(signal, "pthread_sigmask"):
         forkserver.ensure_running()
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         forkserver.ensure_running()
     finally:
-        signal.signal(signal.SIGINT, previous)
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 #: The warning filter for the resource tracker's report of semaphores it unlinks at its exit.
