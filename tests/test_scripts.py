@@ -1,5 +1,5 @@
 """Scripts are tests: the paper's wings regenerated from their moduli (acceptance of the modal stage), and the
-example veined wing (issue 11)."""
+example veined wing."""
 
 import numpy as np
 import pytest
@@ -49,7 +49,7 @@ def test_paper_flights_dbet_reproduces_the_stated_trends():
     assert r["flexible"]["mean_power_w"] == pytest.approx(4.007e-3, rel=2e-3)
 
 
-# ------------------------------------------------------------------ the example veined wing (issue 11, item 5)
+# ------------------------------------------------------------------ the example veined wing
 
 def _tube_vein_mass(vein) -> float:
     """∫ ρ A(s) ds of a tapered tube, independently of the FE line quadrature: A = π t (D - t) is

@@ -1,4 +1,4 @@
-"""Benchmark: what ``--animate`` adds to ``flapwing fly`` (issue 10: under 5 s for 50 frames).
+"""Benchmark: what ``--animate`` adds to ``flapwing fly`` (the target: under 5 s for 50 frames).
 
 The shipped fruit-fly wing (``meshes.path("fruitfly")``, E 5 GPa, ρ 1200 kg m^-3, h 2 µm, 6 modes
 as ``flapwing modes`` computes by default), flapping at 200 Hz with DBET. Times, after a warm-up

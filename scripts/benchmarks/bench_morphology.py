@@ -7,7 +7,7 @@ outline, mesh and FE solve of every wing; the flights: the rest), and the resume
 
     python scripts/benchmarks/bench_morphology.py [--aspect-ratios 25] [--r2s 20] [--workers N] [-o FOLDER]
 
-Target (issue 13): at most 2 min on the 2-core benchmark machine.
+Target: at most 2 min on the 2-core benchmark machine.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Prints one JSON object and rewrites the "Summary" block of BENCHMARKS.md (between the
 `<!-- summary -->` markers) with a table beside the paper's figures, the command, machine and date.
-Both Fig. 12 sweeps are run whole (2 103 cases each): with warm starts (issue 13) a case costs
+Both Fig. 12 sweeps are run whole (2 103 cases each): with warm starts a case costs
 less when its 0.1 Hz neighbour ran before it, so a subset of every n-th frequency
 (``--uvlm-stride N``, extrapolated to 2 103 cases and labelled so) overstates the full sweep's time.
 ``--sweeps-only`` skips the per-wingbeat and modal benchmarks (the summary then keeps their rows

@@ -1,4 +1,4 @@
-"""The shipped example veined wing (issue 11): mesh it, compute its modes with and without the veins,
+"""The shipped example veined wing: mesh it, compute its modes with and without the veins,
 fly it, and plot the modes with the veins drawn.
 
     python scripts/examples/veined_wing.py -o OUT [--size S] [--model dbet|uvlm] [--wingbeats N] [--overwrite]
@@ -180,7 +180,7 @@ def _run(folder: Path, size: float | None, config: FlightConfig, write: bool, pl
 
 
 def benchmark(repeat: int = 7, cli_repeat: int = 5) -> dict:
-    """Speed of the modes of the shipped veined wing (BENCHMARKS.md, issue 11: under 2 s).
+    """Speed of the modes of the shipped veined wing (BENCHMARKS.md; the target: under 2 s).
 
     ``analysis_s``: best and median of ``repeat`` calls of :func:`modal.plate_modes` on the shipped
     ``fruitfly_veined.msh`` with its veins (6 modes, :data:`MEMBRANE`), after one warm-up, and the same

@@ -1,5 +1,5 @@
 """Katz & Plotkin's own 3D example against rom/uvlm3d.py: the impulsively started rectangular wing of
-their Program 16 (issue 9).
+their Program 16.
 
     python scripts/validation/kp_impulsive_start.py OUT_DIR [--free-wake]
 

@@ -1,4 +1,4 @@
-"""Warm starts against cold starts over Fig. 12 (issue 13): the same cases flown the way a sweep's
+"""Warm starts against cold starts over Fig. 12: the same cases flown the way a sweep's
 worker flies them (serpentine order, each case from its predecessors' extrapolated periodic state)
 and each from rest; prints the largest relative difference of every output and the wingbeats flown.
 
