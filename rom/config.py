@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import argparse
 import functools
-import math
 from dataclasses import dataclass, field, fields
 from typing import Callable
 
 import numpy as np
 
 from .blade_element import REFERENCES, RESOLUTIONS, THETA_MODES, DBETParameters
+from .checks import is_integer, is_number, is_positive
 from .integrator import FlightSettings
 from .kinematics import TABLE_I, Fourier, Harmonic, Kinematics, read_kinematics
 from .models import MODELS
@@ -50,14 +50,6 @@ class Kind:
     parse: Callable[[str], object]
 
 
-def _number(v) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _integer(v) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-
 def _parse_float(text: str) -> float:
     try:
         return float(text)
@@ -73,14 +65,14 @@ def _parse_int(text: str) -> int:
 
 
 KINDS = {
-    "finite": Kind("a finite number", _number, _parse_float),
-    "positive": Kind("a positive finite number", lambda v: _number(v) and v > 0, _parse_float),
-    "non_negative": Kind("a number >= 0", lambda v: _number(v) and v >= 0, _parse_float),
-    "positive_int": Kind("a positive integer", lambda v: _integer(v) and v >= 1, _parse_int),
+    "finite": Kind("a finite number", is_number, _parse_float),
+    "positive": Kind("a positive finite number", is_positive, _parse_float),
+    "non_negative": Kind("a number >= 0", lambda v: is_number(v) and v >= 0, _parse_float),
+    "positive_int": Kind("a positive integer", lambda v: is_integer(v) and v >= 1, _parse_int),
     "optional_positive_int": Kind("a positive integer (or null: the model's default)",
-                                  lambda v: v is None or (_integer(v) and v >= 1), _parse_int),
+                                  lambda v: v is None or (is_integer(v) and v >= 1), _parse_int),
     "optional_non_negative": Kind("a number >= 0 (or null: the modal model's measured damping ratios, else "
-                                  f"{PAPER_DAMPING:g})", lambda v: v is None or (_number(v) and v >= 0), _parse_float),
+                                  f"{PAPER_DAMPING:g})", lambda v: v is None or (is_number(v) and v >= 0), _parse_float),
     "optional_file": Kind("a file name (or null)", lambda v: v is None or (isinstance(v, str) and v != ""), str),
 }
 

@@ -18,6 +18,7 @@ from flapwing import meshes
 from flapwing.modal.material import PAPER_WING
 from flapwing.modal.planforms import FAMILIES, ParametricPlanform
 
+from ..checks import is_number, is_positive
 from ..config import HARMONIC, OPTIONS, FlightConfig, problems
 
 log = logging.getLogger(__package__)
@@ -29,28 +30,20 @@ log = logging.getLogger(__package__)
 MAX_CASES = 1_000_000
 
 
-def _positive(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-
-
-def _finite(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 #: The wing of a case: name -> (default, check, what is expected). SI, mass in mg; the paper's
 #: flexible wing (Table I) by default.
 WING: dict[str, tuple] = {
     "mesh": (meshes.DEFAULT, lambda v: isinstance(v, str) and v != "", "a shipped planform name or a mesh path"),
-    "modulus": (PAPER_WING["modulus"], _positive, "a positive modulus [Pa]"),
-    "density": (PAPER_WING["density"], _positive, "a positive density [kg/m^3]"),
-    "thickness": (PAPER_WING["thickness"], _positive, "a positive thickness [m]"),
-    "poisson": (PAPER_WING["poisson"], lambda v: _finite(v) and -1 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
-    "f1_hz": (None, lambda v: v is None or _positive(v), "a positive first natural frequency [Hz] (or null)"),
-    "mass_mg": (None, lambda v: v is None or _positive(v), "a positive wing mass [mg] (or null)"),
+    "modulus": (PAPER_WING["modulus"], is_positive, "a positive modulus [Pa]"),
+    "density": (PAPER_WING["density"], is_positive, "a positive density [kg/m^3]"),
+    "thickness": (PAPER_WING["thickness"], is_positive, "a positive thickness [m]"),
+    "poisson": (PAPER_WING["poisson"], lambda v: is_number(v) and -1 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
+    "f1_hz": (None, lambda v: v is None or is_positive(v), "a positive first natural frequency [Hz] (or null)"),
+    "mass_mg": (None, lambda v: v is None or is_positive(v), "a positive wing mass [mg] (or null)"),
     "veins": (None, lambda v: v is None or (isinstance(v, str) and v != ""),
               "a veins file (JSON, as flapwing modes --veins) or a shipped veined wing's name (or null: none)"),
-    "vein_stiffness_scale": (1.0, _positive, "a positive factor on every vein's EI and GJ"),
-    "vein_mass_scale": (1.0, _positive, "a positive factor on every vein's mass and rotary inertia"),
+    "vein_stiffness_scale": (1.0, is_positive, "a positive factor on every vein's EI and GJ"),
+    "vein_mass_scale": (1.0, is_positive, "a positive factor on every vein's mass and rotary inertia"),
 }
 #: The vein parameters of WING: part of a case's structure only when veins are given.
 VEIN_PARAMETERS = ("veins", "vein_stiffness_scale", "vein_mass_scale")
@@ -69,12 +62,12 @@ def _optional(check):
 PLANFORM: dict[str, tuple] = {
     "planform": ("mesh", lambda v: isinstance(v, str) and (v == "mesh" or v in FAMILIES),
                  f"'mesh' (use the mesh parameter) or a planform family: {', '.join(FAMILIES)}"),
-    "span": (None, _optional(_positive), "a positive span [m] (or null)"),
-    "chord": (None, _optional(_positive), "a positive chord [m] (the root chord of a tapered wing) (or null)"),
-    "aspect_ratio": (None, _optional(_positive), "a positive aspect ratio, one wing's span / mean chord (or null)"),
-    "r2": (None, _optional(_finite), "a number (or null)"),
-    "taper": (None, _optional(_finite), "a number (or null)"),
-    "element_size": (None, _optional(_positive), "a positive element size [m] (or null: mean chord / 5)"),
+    "span": (None, _optional(is_positive), "a positive span [m] (or null)"),
+    "chord": (None, _optional(is_positive), "a positive chord [m] (the root chord of a tapered wing) (or null)"),
+    "aspect_ratio": (None, _optional(is_positive), "a positive aspect ratio, one wing's span / mean chord (or null)"),
+    "r2": (None, _optional(is_number), "a number (or null)"),
+    "taper": (None, _optional(is_number), "a number (or null)"),
+    "element_size": (None, _optional(is_positive), "a positive element size [m] (or null: mean chord / 5)"),
 }
 PLANFORM_FIELDS = ("span", "chord", "aspect_ratio", "r2", "taper")
 #: Every parameter of a case and its default: the wing, then every field of the run configuration
@@ -107,7 +100,7 @@ def _count(name: str, spec) -> float:
         if set(spec) != {"start", "stop", "step"}:
             raise ValueError(f"grid entry {name!r}: a range needs exactly 'start', 'stop', 'step', got {sorted(spec)}")
         start, stop, step = (spec[k] for k in ("start", "stop", "step"))
-        if not all(_finite(v) for v in (start, stop, step)) or step <= 0 or stop < start:
+        if not all(is_number(v) for v in (start, stop, step)) or step <= 0 or stop < start:
             raise ValueError(f"grid entry {name!r}: need finite start <= stop and step > 0, got {spec}")
         quotient = (stop - start) / step  # inf for a step of 1e-300
         return math.floor(quotient + 1e-9) + 1 if math.isfinite(quotient) else math.inf

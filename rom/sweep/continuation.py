@@ -21,11 +21,11 @@ start that fails (divergence, or no steady state) is flown again from rest.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 
 import numpy as np
 
+from ..checks import is_number
 from ..integrator import WarmStart
 
 #: Highest order of the extrapolation (3: cubic, from the last four cases on the line).
@@ -33,10 +33,6 @@ MAX_ORDER = 3
 #: Largest sum of |Lagrange weights| accepted (the amplification of the predecessors' own errors;
 #: 15 for a cubic at equal spacing): a prediction far beyond its points drops to a lower order.
 MAX_WEIGHT_SUM = 20.0
-
-
-def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def order_cases(cases: list[dict]) -> list[dict]:
@@ -47,7 +43,7 @@ def order_cases(cases: list[dict]) -> list[dict]:
     if len(cases) < 3:
         return list(cases)
     keys = [k for k in cases[0] if any(c[k] != cases[0][k] for c in cases)]
-    numeric = [k for k in keys if all(_number(c[k]) for c in cases)]
+    numeric = [k for k in keys if all(is_number(c[k]) for c in cases)]
     other = [k for k in keys if k not in numeric]
     if not numeric:
         return list(cases)
@@ -120,12 +116,12 @@ class Continuation:
             return None
         last_case, last = self.history[-1]
         differ = [k for k in case if case[k] != last_case.get(k)]
-        if len(differ) != 1 or not _number(case[differ[0]]):
+        if len(differ) != 1 or not is_number(case[differ[0]]):
             return last
         key = differ[0]
         line = []  # the trailing predecessors that differ from the case in ``key`` alone
         for c, s in reversed(self.history):
-            if any(c.get(k) != case[k] for k in case if k != key) or not _number(c.get(key)) \
+            if any(c.get(k) != case[k] for k in case if k != key) or not is_number(c.get(key)) \
                     or any(c[key] == p[key] for p, _ in line):
                 break
             line.append((c, s))

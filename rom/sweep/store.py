@@ -15,6 +15,7 @@ import shutil
 import time
 from pathlib import Path
 
+from ..checks import is_number
 from .cases import (OUTPUTS, PARAMETERS, REQUIRED_OUTPUTS, _structural_key, case_id, element_size_of, modal_model_for,
                     planform_of, unique_cases)
 
@@ -143,10 +144,6 @@ def write_record(folder: Path, record: dict) -> None:
         tmp.write_text(json.dumps(record))
 
 
-def _number(v) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)
-
-
 def record_problem(record, expected_id: str, case: dict | None = None) -> str | None:
     """Why ``record`` is not a valid finished record of case ``expected_id`` (and of ``case`` when
     given), or None when it is: the format, its id, inputs whose id is that id, a known status,
@@ -167,12 +164,12 @@ def record_problem(record, expected_id: str, case: dict | None = None) -> str | 
     if record.get("status") not in STATUSES:
         return f"unknown status {record.get('status')!r}"
     if record["status"] == "ok":
-        bad = [k for k in REQUIRED_OUTPUTS if not _number(record.get(k))]
+        bad = [k for k in REQUIRED_OUTPUTS if not is_number(record.get(k))]
         if bad:
             return f"outputs missing or not finite: {', '.join(bad)}"
     elif not isinstance(record.get("error"), str):
         return "a failed record without its error"
-    if not _number(record.get("seconds")):
+    if not is_number(record.get("seconds")):
         return "no run time"
     return None
 
