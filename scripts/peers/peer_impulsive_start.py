@@ -1,5 +1,5 @@
 """Impulsively started flat rectangular wing: lift build-up C_L(s) of the 3D ring-vortex UVLM
-(rom/uvlm3d.py) beside PteraSoftware 5.1 (issue 9, "lift build-up against Katz & Plotkin's 3D
+(rom/uvlm3d/) beside PteraSoftware 5.1 ("lift build-up against Katz & Plotkin's 3D
 example"; K&P's figure values are not available to us in a citable form, PteraSoftware's native
 case is this one).
 
@@ -40,7 +40,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from flapwing.rom import uvlm3d
 from flapwing.rom.aero import AIR_DENSITY
 from flapwing.rom.uvlm3d import UVLM3DParameters, planform_lattice, simulate_wing
 
@@ -253,11 +252,9 @@ def main(out: str | Path | None = None, fast: bool = False, free_wake: bool = Tr
         r = compare(ar, nc, ns, chords, free_wake=free_wake)
         results[f"AR {ar:g}"] = r["summary"]
         histories[f"AR {ar:g}"] = r["runs"]
-    import hashlib
     import os
 
-    src = Path(uvlm3d.__file__)
-    results["provenance"] = {"uvlm3d_sha256": hashlib.sha256(src.read_bytes()).hexdigest(),
+    results["provenance"] = {"uvlm3d_sha256": peer.uvlm3d_sha256(),
                              "pterasoftware": peer._version("pterasoftware"),
                              "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
                              "load_average": os.getloadavg()[0]}
@@ -289,7 +286,7 @@ def write_outputs(out: Path, histories: dict, results: dict) -> None:
         c = colours[n_w % 10]
         for k, style in (("ptera", "-"), ("ours", "--")):
             ax.plot(runs[k]["s"], runs[k]["cl"], ls=style, color=c, lw=1.2,
-                    label=f"{w}, {'PteraSoftware 5.1' if k == 'ptera' else 'ours (rom/uvlm3d.py)'}")
+                    label=f"{w}, {'PteraSoftware 5.1' if k == 'ptera' else 'ours (rom/uvlm3d/)'}")
         for k in runs:
             if k.startswith("ptera, cores"):
                 ax.plot(runs[k]["s"], runs[k]["cl"], ls=":", color=c, lw=1, label=f"{w}, PteraSoftware, {k[7:]}")

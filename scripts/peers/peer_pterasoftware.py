@@ -1,4 +1,4 @@
-"""Side by side: the 3D ring-vortex UVLM (rom/uvlm3d.py) and PteraSoftware 5.1 on the paper's rigid wing (issue 9).
+"""Side by side: the 3D ring-vortex UVLM (rom/uvlm3d/) and PteraSoftware 5.1 on the paper's rigid wing.
 
     pip install -e ".[peers]"                                   # PteraSoftware >= 5.1 (best in its own venv)
     python scripts/peers/peer_pterasoftware.py OUT_DIR          # full case, about 5-10 min on 2 cores
@@ -38,9 +38,11 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import logging
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +50,8 @@ import numpy as np
 from flapwing.rom.aero import AIR_DENSITY
 from flapwing.rom.kinematics import TABLE_I, Kinematics
 from flapwing.rom.uvlm3d import UVLM3DParameters, planform_lattice, simulate_wing
+from flapwing.rom.uvlm3d.segments import segment_count, spanwise_segment
+from flapwing.rom.uvlm3d.standalone import velocity_field
 
 SPAN, CHORD = 0.05, 0.02  #: the paper's wing [m]
 FREQUENCY_HZ = TABLE_I["frequency_hz"]
@@ -59,6 +63,16 @@ FREESTREAM_DIRECTION = (1.0, 0.0, 0.0)
 #: wing's standard mean chord (``wing_r_c0 = 0.03 * standard_mean_chord`` in its unsteady solver; its
 #: wake cores then grow with age, r_c² = r_c0² + 4 λ (ν + a |Γ|) age, λ = 1.25643, a = 1e-4)
 PTERA_BOUND_CORE = 0.03
+
+
+def uvlm3d_sha256() -> str:
+    """SHA-256 of the source files of the flapwing.rom.uvlm3d package (by name, in order): provenance."""
+    from flapwing.rom import uvlm3d
+
+    digest = hashlib.sha256()
+    for path in sorted(Path(uvlm3d.__file__).parent.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def require_pterasoftware():
@@ -178,29 +192,23 @@ def our_case(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_ra
 def ours_hover(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2,
                velocity_lag: float = 0.0, bound_core: float | None = None, wake_length: int | None = None,
                wake_viscosity: float = 0.0) -> dict:
-    """Fly the case in rom/uvlm3d.py on the exactly rigid, flat lattice (``simulate_wing``), free stream
+    """Fly the case in rom/uvlm3d/ on the exactly rigid, flat lattice (``simulate_wing``), free stream
     ``speed`` [m/s] along +X. ``velocity_lag`` (fraction of a step) evaluates Ω at t - lag dt (a
     diagnostic: PteraSoftware's kinematic velocity is the backward difference of the panel positions,
-    i.e. taken half a step back). ``bound_core`` (a diagnostic, fraction of the mean chord) replaces
-    rom.uvlm3d.BOUND_CORE for this run (PteraSoftware's bound rings have a core of 0.03 mean chords,
-    :data:`PTERA_BOUND_CORE`). ``wake_length``: wake rows kept (None: all); ``wake_viscosity`` [m²/s]:
+    i.e. taken half a step back). ``bound_core`` (a diagnostic, fraction of the mean chord): the
+    bound segments' core (``UVLM3DParameters.bound_core``; PteraSoftware's bound rings have a core of
+    0.03 mean chords, :data:`PTERA_BOUND_CORE`). ``wake_length``: wake rows kept (None: all); ``wake_viscosity`` [m²/s]:
     the wake's cores grow with age (UVLM3DParameters). Returns time, force_inertial, force_wing (n, 3) [N], corners (n, nc +
     1, ns + 1, 3) [m] (inertial), run_s [s] (after a warm-up call that loads the compiled kernels)."""
     n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius, velocity_lag,
                                                      wake_length, wake_viscosity)
+    if bound_core is not None:
+        params = replace(params, bound_core=float(bound_core))
     warm = min(n, steps)  # warm-up, long enough to reach the parallel kernels: load or compile them untimed
     simulate_wing(lattice, dt, warm, rot[:warm], omega=omega[:warm], params=params)
-    from flapwing.rom import uvlm3d
-
-    saved = uvlm3d.BOUND_CORE
-    try:
-        if bound_core is not None:
-            uvlm3d.BOUND_CORE = float(bound_core)  # read by make_kernel when simulate_wing starts
-        t0 = time.perf_counter()
-        h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params)
-        run_s = time.perf_counter() - t0
-    finally:
-        uvlm3d.BOUND_CORE = saved
+    t0 = time.perf_counter()
+    h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params)
+    run_s = time.perf_counter() - t0
     corners = np.einsum("tij,abj->tabi", rot, np.concatenate([lattice.corners[0, :, :, :2],
                                                                 np.zeros(lattice.corners.shape[1:3] + (1,))], axis=2))
     return {"time": t, "force_inertial": np.einsum("tij,tj->ti", rot, h.force), "force_wing": h.force,
@@ -213,25 +221,23 @@ def ptera_force_method(nc: int, ns: int, steps: int, wingbeats: int, speed: floa
     ρ ΔS n dΓ_ij/dt with the panel's own ring strength Γ_ij and a first-order backward difference
     (ours: the panel mean (Γ_ij + Γ_i-1,j)/2, second order), (2) plus Kutta-Joukowski on the
     trailing-edge line, whose net strength Γ_TE(t - dt) - Γ_TE(t) is the newly shed vorticity (ours
-    gives it no force; PteraSoftware's trailing-edge ring back leg carries it). This assumes the
-    explicit shedding of rom/uvlm3d.py as of commit 7b4386d (the newest wake ring carries the previous
-    step's trailing-edge strength); with an implicit newest ring the trailing-edge line carries no net
-    strength and (2) must move to the newest wake line. Returns time,
+    gives it no force; PteraSoftware's trailing-edge ring back leg carries it). This assumes our
+    explicit shedding (the newest wake ring carries the previous step's trailing-edge strength); with
+    an implicit newest ring the trailing-edge line would carry no net strength and (2) would move to
+    the newest wake line. Returns time,
     force_inertial, force_wing (n, 3) [N], and the two corrections apart: unsteady_wing, te_wing (n, 3)
     (the flat rigid panels' normal is the wing's z, so the unsteady correction is along z only)."""
-    from flapwing.rom.uvlm3d import velocity_field
-
     n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius)
     # the trailing-edge ring line of each step (it moves with the step's travel): segment midpoints and
     # +y vectors (n, ns, 3) [m] from the bound segments of the step's solve, and the induced velocity there
     mid, seg, induced = (np.zeros((n, ns, 3)) for _ in range(3))
 
     def record(k, state):
-        nw = int(state.count[0]) - 1  # wake rings at this step's solve
-        first = ((nw + 1) * ns + nw * (ns + 1) if nw > 0 else 0) + nc * ns
+        n_wseg = int(state.count[2]) - segment_count(nc, ns)  # the wake's segments at this step's solve
+        first = spanwise_segment(n_wseg, ns, nc, 0)  # the bound trailing-edge line's segments
         a, b = state.seg[:3, first:first + ns].T, state.seg[3:6, first:first + ns].T
         mid[k], seg[k] = 0.5 * (a + b), b - a
-        induced[k] = velocity_field(state, mid[k])
+        induced[k] = velocity_field(state, mid[k], params)
 
     h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
     rho = params.air_density
@@ -340,13 +346,9 @@ def main(out: str | Path | None = None, nc: int = 20, ns: int = 10, steps: int =
                    for f in fractions)
     seconds = {k: r["run_s"] / wingbeats for k, r in runs.items() if np.isfinite(r["run_s"])}
     seconds.update({f"{k} set-up": r["setup_s"] / wingbeats for k, r in runs.items() if "setup_s" in r})
-    import hashlib
     import os
 
-    from flapwing.rom import uvlm3d
-
-    source = Path(uvlm3d.__file__)
-    result = {"uvlm3d_sha256": hashlib.sha256(source.read_bytes()).hexdigest() if source.exists() else None,
+    result = {"uvlm3d_sha256": uvlm3d_sha256(),
               "pterasoftware": _version("pterasoftware"), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
               "load_average": os.getloadavg()[0],
               "case": {"chordwise_panels": nc, "spanwise_panels": ns, "steps_per_wingbeat": steps,

@@ -1,28 +1,31 @@
-"""Why our peak normal force is above PteraSoftware 5.1's on the rigid paper wing (issue 9): a budget.
+"""Why our peak normal force is above PteraSoftware 5.1's on the rigid paper wing: a budget.
 
     python scripts/peers/peer_pterasoftware_budget.py OUT_DIR            # about 5 min on 2 cores
     python scripts/peers/peer_pterasoftware_budget.py OUT_DIR --quick    # no 288-step run, no 144-step PteraSoftware run
 
 The case of scripts/peers/peer_pterasoftware.py (20 x 10 panels, Table I, free stream 1e-4 of the tip
 speed along +X, rigid flat 5 x 2 cm rectangle). PteraSoftware 5.1's unsteady ring-vortex solver
-differs from rom/uvlm3d.py in three modelling choices; each is put into a patched copy of our
-lattice (built here from rom/uvlm3d.py's source; the committed module is not changed) or applied
-post hoc to our solution (a rigid wing's loads do not feed back into its circulation, so this is
-exact), one after the other:
+differs from ours (rom/uvlm3d/) in three modelling choices; the first two are options of ours
+(:class:`flapwing.rom.uvlm3d.UVLM3DParameters`), the third is applied post hoc to our solution (a
+rigid wing's loads do not feed back into its circulation, so this is exact), one after the other:
 
-1. **Bound core**: PteraSoftware gives every bound ring a core r_c0 = 0.03 of the standard mean
-   chord with the algebraic kernel 1/(h² + r_c²) (its ``_collapsed_velocities_from_line_vortices``:
-   ``r3_sq + r0² r_c²``); ours is 0.001 mean chords (rom.uvlm3d.BOUND_CORE), Vatistas n = 2.
-   Variant: that kernel and core for our bound segments and the wake's newest line (which ours
-   gives the bound core so that the two cancel at the trailing edge).
-2. **Wake cores**: PteraSoftware's wake rings start with the same 0.03 mean chords and grow with
-   age, r_c² = r_c0² + 4 λ (ν + a |Γ|) age (λ = 1.25643, a = 1e-4, ν = 1.506e-5 m²/s, a row shed k
-   steps ago has age (k + 1) dt), same kernel, and the wake corners are convected with each
-   segment's own core; ours: a constant 0.2 mean chords (Vatistas n = 2) and the wake core for
-   every segment in the convection. Variant: PteraSoftware's (with 1.), and the same with the
-   wake's newest line keeping the bound core: PteraSoftware's newest ring has the core of a ring
-   one step old while its front leg lies on the bound trailing-edge line (core r_c0), so the two
-   coincident lines leave a residual of the whole trailing-edge circulation; ours cancels them.
+1. **Bound core** (:data:`PTERA_BOUND_OPTIONS`): PteraSoftware gives every bound ring a core
+   r_c0 = 0.03 of the standard mean chord with the algebraic kernel 1/(h² + r_c²) (its
+   ``_collapsed_velocities_from_line_vortices``: ``r3_sq + r0² r_c²``); ours is 0.001 mean chords
+   (``bound_core``), Vatistas n = 2. Variant: that kernel and core for our bound segments and the
+   wake's newest line (which ours gives the bound core so that the two cancel at the trailing edge),
+   ``bound_core=0.03, bound_core_law="algebraic"``.
+2. **Wake cores** (:data:`PTERA_WAKE_OPTIONS`): PteraSoftware's wake rings start with the same 0.03
+   mean chords and grow with age, r_c² = r_c0² + 4 λ (ν + a |Γ|) age (λ = 1.25643, our
+   ``LAMB_OSEEN``; a = 1e-4, ν = 1.506e-5 m²/s; a row shed k steps ago has age (k + 1) dt), same
+   kernel, and the wake corners are convected with each segment's own core; ours: a constant 0.2
+   mean chords (Vatistas n = 2) and the wake core for every segment in the convection. Variant:
+   PteraSoftware's (``core_radius=0.03, core_law="algebraic", wake_viscosity=1.506e-5,
+   squire_coefficient=1e-4, core_age="ring", convection_core="own", newest_line_core="wake"``; the
+   bound segments with the algebraic kernel too), with 1., and the same with the wake's newest line
+   keeping the bound core (``newest_line_core="bound"``): PteraSoftware's newest ring has the core of
+   a ring one step old while its front leg lies on the bound trailing-edge line (core r_c0), so the
+   two coincident lines leave a residual of the whole trailing-edge circulation; ours cancels them.
    Also both at 144 steps (their smoothness).
 3. **Force formula** (post hoc): PteraSoftware's unsteady term is ρ ΔS n (Γ_ij(t) - Γ_ij(t - dt))/dt
    with the ring's own strength, first order (ours: the panel mean (Γ_ij + Γ_i-1,j)/2, second-order
@@ -34,7 +37,8 @@ exact), one after the other:
 
 Also: the impulsive start (first steps, no wake yet) of PteraSoftware with both initial cores at
 1/30 of its default against ours, and PteraSoftware at 144 steps. Writes budget.json and
-budget.md in OUT_DIR; VALIDATION.md quotes them.
+budget.md in OUT_DIR; VALIDATION.md quotes them. PteraSoftware is needed for every run of
+:func:`main` (it is imported before the first long run); :func:`run_ours` alone needs only ours.
 """
 
 from __future__ import annotations
@@ -42,10 +46,8 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import re
-import sys
-import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -55,101 +57,43 @@ _spec = importlib.util.spec_from_file_location("peer_pterasoftware", HERE / "pee
 peer = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(peer)
 
-from flapwing.rom import uvlm3d
+from flapwing.rom.uvlm3d.segments import segment_count, spanwise_segment
+from flapwing.rom.uvlm3d.standalone import simulate_wing, velocity_field
 
 NC, NS, FRACTION = 20, 10, 1e-4
-PTERA_LAMB, PTERA_SQUIRE, PTERA_NU = 1.25643, 1.0e-4, 1.506e-5  #: PteraSoftware 5.1's core growth constants, its default ν [m²/s]
-#: segments with a core below this fraction of the mean chord get PteraSoftware's kernel (bound: 0.03; our wake: 0.2)
-KERNEL_SPLIT = 0.1
+PTERA_CORE, PTERA_SQUIRE, PTERA_NU = peer.PTERA_BOUND_CORE, 1.0e-4, 1.506e-5  #: PteraSoftware 5.1's initial core [c̄], core growth constant a, its default ν [m²/s]
+#: 1. PteraSoftware's bound core and kernel (module docstring), as options of UVLM3DParameters
+PTERA_BOUND_OPTIONS = {"bound_core": PTERA_CORE, "bound_core_law": "algebraic"}
+#: 2. PteraSoftware's wake cores: initial core, kernel, growth with the ring's age and strength, the
+#: newest line aged one step, every segment's own core in the convection (the bound segments with
+#: its kernel too)
+PTERA_WAKE_OPTIONS = {"core_radius": PTERA_CORE, "core_law": "algebraic", "bound_core_law": "algebraic",
+                    "wake_viscosity": PTERA_NU, "squire_coefficient": PTERA_SQUIRE, "core_age": "ring",
+                    "newest_line_core": "wake", "convection_core": "own"}
+#: 2. with the wake's newest line keeping the bound core (the two coincident trailing-edge lines cancel)
+NEWEST_LINE_BOUND = {"newest_line_core": "bound"}
 
 
-def _replace(source: str, old: str, new: str) -> str:
-    if source.count(old) != 1:
-        raise RuntimeError(f"rom/uvlm3d.py changed: cannot patch {old.strip()[:60]!r} (found {source.count(old)} times)")
-    return source.replace(old, new)
-
-
-def variant_module(wake_cores: bool, dt: float, mean_chord: float, folder: Path, newest_aged: bool = True):
-    """A copy of rom.uvlm3d with PteraSoftware's kernel 1/(h² + r_c²) for segments whose core is below
-    KERNEL_SPLIT mean chords (bound, and the wake's newest line) and, with ``wake_cores``, its
-    age-grown wake cores (module docstring, 2.) for time step dt [s]. ``newest_aged``: the wake's
-    newest line (on the bound trailing-edge ring line) with the core of a ring one step old, as
-    PteraSoftware's newest ring (so the two coincident lines have different cores); False: the bound
-    core, so that they cancel but for the shed strength (as ours)."""
-    s = Path(uvlm3d.__file__).read_text()
-    # the copy lives outside the package: its relative imports become absolute
-    s = re.sub(r"^(\s*)from \.(\w+) import", r"\1from flapwing.rom.\2 import", s, flags=re.M)
-    # the segment factor of every kernel (induced velocities and the influence matrix)
-    den = "((c2 + np.sqrt(abs(c4))) if c4 < 0 else np.sqrt(c2 * c2 + abs(c4)))"
-    s = _replace(s, "    return (a1 * n2 - a2 * n1) / (n1 * n2 * np.sqrt(c2 * c2 + c4))",
-                 f"    return (a1 * n2 - a2 * n1) / (n1 * n2 * {den})")
-    s = _replace(s, "* (one / np.sqrt(c2 * c2 + c4))", f"* (one / {den})")
-    # a negative c4 = -(r_c² |r0|²)² selects the algebraic kernel (c2 + r_c² |r0|²)
-    s = _replace(s, "        seg[7, m] = r ** 4 * l2 * l2",
-                 "        seg[7, m] = -(r ** 4 * l2 * l2) if r < SPLIT else r ** 4 * l2 * l2")
-    consts = (f"SPLIT = {KERNEL_SPLIT * mean_chord!r}\nAGE_CORE = {bool(wake_cores)!r}\nRC0 = {0.03 * mean_chord!r}\n"
-              f"LAMB = {PTERA_LAMB!r}\nSQUIRE = {PTERA_SQUIRE!r}\nNU = {PTERA_NU!r}\nDT_AGE = {float(dt)!r}\n"
-              f"NEWEST_AGED = {bool(newest_aged)!r}\n")
-    s = _replace(s, "log = logging.getLogger(__name__)", consts + "log = logging.getLogger(__name__)")
-    if wake_cores:
-        old = ("    for m in range(offset, k):\n"
-               "        l2 = (seg[3, m] - seg[0, m]) ** 2 + (seg[4, m] - seg[1, m]) ** 2 + (seg[5, m] - seg[2, m]) ** 2\n")
-        new = ("    if offset == 0 and rc != rc_first and AGE_CORE:  # the wake block (the only call with two cores)\n"
-               "        m = 0\n"
-               "        for i in range(n_rows + 1):\n"
-               "            for j in range(ns):\n"
-               "                ii = i if i < n_rows else n_rows - 1\n"
-               "                r2 = RC0 ** 2 + 4.0 * LAMB * (NU + SQUIRE * abs(gam[ii, j])) * (ii + 1) * DT_AGE \\\n"
-               "                    if i > 0 or NEWEST_AGED else RC0 ** 2\n"
-               "                l2 = (seg[3, m] - seg[0, m]) ** 2 + (seg[4, m] - seg[1, m]) ** 2 + (seg[5, m] - seg[2, m]) ** 2\n"
-               "                seg[7, m] = -(r2 * l2) ** 2\n"
-               "                m += 1\n"
-               "        for j in range(ns + 1):\n"
-               "            for i in range(n_rows):\n"
-               "                a = abs(gam[i, j - 1]) if j > 0 else abs(gam[i, j])\n"
-               "                b = abs(gam[i, j]) if j < ns else abs(gam[i, j - 1])\n"
-               "                r2 = RC0 ** 2 + 4.0 * LAMB * (NU + SQUIRE * 0.5 * (a + b)) * (i + 1) * DT_AGE\n"
-               "                l2 = (seg[3, m] - seg[0, m]) ** 2 + (seg[4, m] - seg[1, m]) ** 2 + (seg[5, m] - seg[2, m]) ** 2\n"
-               "                seg[7, m] = -(r2 * l2) ** 2\n"
-               "                m += 1\n"
-               "        return k\n") + old
-        s = _replace(s, old, new)
-        s = _replace(s, "            s32[7, k] = rc4 * l2 * l2",
-                     "            s32[7, k] = seg[7, kk]  # each segment's own core")
-    name = f"uvlm3d_ptera_{'cores' if wake_cores else 'bound'}{'' if newest_aged else '_newest_bound'}_{round(1 / dt)}"
-    path = folder / f"{name}.py"
-    path.write_text(s)
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def run_ours(module, steps: int, wingbeats: int, bound_core: float | None = None, nc: int = NC, ns: int = NS) -> dict:
-    """The case in ``module`` (rom.uvlm3d or a variant): force (n, 3) [N] wing frame, gamma (n, nc, ns),
-    and what the post hoc force formulas need: the trailing-edge ring line's segment midpoints and
-    vectors (n, ns, 3) [m] and the induced velocity there (n, ns, 3) [m/s], R, Ω, R^T V_∞."""
+def run_ours(steps: int, wingbeats: int, options: dict | None = None, nc: int = NC, ns: int = NS) -> dict:
+    """The case with ours, ``options`` (UVLM3DParameters fields, e.g. :data:`PTERA_BOUND_OPTIONS`)
+    changed: force (n, 3) [N] wing frame, gamma (n, nc, ns), and what the post hoc force formulas
+    need: the trailing-edge ring line's segment midpoints and vectors (n, ns, 3) [m] and the induced
+    velocity there (n, ns, 3) [m/s], R, Ω, R^T V_∞, the parameters flown."""
     n, dt, _t, rot, omega, lattice, params = peer.our_case(nc, ns, steps, wingbeats, FRACTION * peer.TIP_SPEED)
+    params = replace(params, **(options or {}))
     te_mid, te_vec, te_vel = (np.zeros((n, ns, 3)) for _ in range(3))
 
     def record(k, st):
-        nw = int(st.count[0]) - 1  # wake rings at this step's solve
-        first = ((nw + 1) * ns + nw * (ns + 1) if nw > 0 else 0) + nc * ns  # the bound trailing-edge line's segments
+        n_wseg = int(st.count[2]) - segment_count(nc, ns)  # the wake's segments at this step's solve
+        first = spanwise_segment(n_wseg, ns, nc, 0)  # the bound trailing-edge line's segments
         a, b = st.seg[:3, first:first + ns].T, st.seg[3:6, first:first + ns].T
         te_mid[k], te_vec[k] = 0.5 * (a + b), b - a
-        te_vel[k] = module.velocity_field(st, te_mid[k])
+        te_vel[k] = velocity_field(st, te_mid[k], params)
 
-    saved = module.BOUND_CORE
-    try:
-        if bound_core is not None:
-            module.BOUND_CORE = bound_core
-        h = module.simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
-    finally:
-        module.BOUND_CORE = saved
+    h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
     return {"dt": dt, "rot": rot, "omega": omega, "force": h.force, "gamma": h.gamma, "te_mid": te_mid,
             "te_vec": te_vec, "te_vel": te_vel, "vinf": np.einsum("tji,j->ti", rot, params.freestream),
-            "rho": params.air_density, "nc": nc, "ns": ns}
+            "rho": params.air_density, "nc": nc, "ns": ns, "params": params}
 
 
 def _rate(x: np.ndarray, dt: float, order: int) -> np.ndarray:
@@ -301,10 +245,8 @@ def closure(nc: int, ns: int, steps: int, wingbeats: int) -> dict:
     PteraSoftware, of ours, and of ours with PteraSoftware's three choices (bound and wake cores,
     force formula)."""
     p = run_ptera(steps, wingbeats, nc=nc, ns=ns)
-    base = run_ours(uvlm3d, steps, wingbeats, nc=nc, ns=ns)
-    with tempfile.TemporaryDirectory() as tmp:
-        module = variant_module(True, base["dt"], peer.CHORD, Path(tmp))
-        cores = run_ours(module, steps, wingbeats, bound_core=0.03, nc=nc, ns=ns)
+    base = run_ours(steps, wingbeats, nc=nc, ns=ns)
+    cores = run_ours(steps, wingbeats, PTERA_BOUND_OPTIONS | PTERA_WAKE_OPTIONS, nc=nc, ns=ns)
     return {"ptera": per_wingbeat(p["force_wing"], p["rot"], steps), "ours": per_wingbeat(base["force"], base["rot"], steps),
             "ours with PteraSoftware's choices": per_wingbeat(force_formulas(cores)["PteraSoftware's formula"],
                                                               cores["rot"], steps)}
@@ -316,29 +258,25 @@ def main(out: Path, quick: bool = False) -> dict:
     logging.getLogger("pterasoftware").setLevel(logging.ERROR)
     logging.getLogger("flapwing.rom.uvlm3d").setLevel(logging.ERROR)
     t0 = time.time()
-    mean_chord = peer.CHORD
     res = {"case": {"chordwise_panels": NC, "spanwise_panels": NS, "fraction_of_tip_speed": FRACTION},
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     p72 = run_ptera(72, 3)
     res["ptera_72"] = per_wingbeat(p72["force_wing"], p72["rot"], 72)
-    base = run_ours(uvlm3d, 72, 3)
-    with tempfile.TemporaryDirectory() as tmp:
-        bound = run_ours(variant_module(False, base["dt"], mean_chord, Path(tmp)), 72, 3, bound_core=0.03)
-        module = variant_module(True, base["dt"], mean_chord, Path(tmp))
-        cores = run_ours(module, 72, 3, bound_core=0.03)
-        wake_only = run_ours(module, 72, 3)  # our bound core: the trailing-edge line's two cores differ
-        # the newest wake line with the bound core (the two coincident trailing-edge lines cancel)
-        cancel = run_ours(variant_module(True, base["dt"], mean_chord, Path(tmp), newest_aged=False), 72, 3,
-                          bound_core=0.03)
-        newest = {}  # the newest line's core under step refinement, wingbeat 2 of 2
-        for s in (72, 144):
-            dt = 1.0 / (s * peer.FREQUENCY_HZ)
-            for aged in (True, False):
-                run = run_ours(variant_module(True, dt, mean_chord, Path(tmp), newest_aged=aged), s, 2, bound_core=0.03)
-                f = run["force"][s:, 2]
-                newest[f"{s} steps, newest line {'aged one step' if aged else 'with the bound core'}"] = (
-                    *per_wingbeat(run["force"], run["rot"], s)[1],
-                    1e3 * float(np.abs(np.diff(f, 2)).max()))
+    base = run_ours(72, 3)
+    both = PTERA_BOUND_OPTIONS | PTERA_WAKE_OPTIONS
+    bound = run_ours(72, 3, PTERA_BOUND_OPTIONS)
+    cores = run_ours(72, 3, both)
+    wake_only = run_ours(72, 3, PTERA_WAKE_OPTIONS)  # our bound core: the trailing-edge line's two cores differ
+    # the newest wake line with the bound core (the two coincident trailing-edge lines cancel)
+    cancel = run_ours(72, 3, both | NEWEST_LINE_BOUND)
+    newest = {}  # the newest line's core under step refinement, wingbeat 2 of 2
+    for s in (72, 144):
+        for aged in (True, False):
+            run = run_ours(s, 2, both if aged else both | NEWEST_LINE_BOUND)
+            f = run["force"][s:, 2]
+            newest[f"{s} steps, newest line {'aged one step' if aged else 'with the bound core'}"] = (
+                *per_wingbeat(run["force"], run["rot"], s)[1],
+                1e3 * float(np.abs(np.diff(f, 2)).max()))
     res["newest_line_core"] = newest
     rows = {}
     for label, run in (("ours", base), ("ours, PteraSoftware's bound core", bound),
@@ -352,7 +290,7 @@ def main(out: Path, quick: bool = False) -> dict:
     bound_small = run_ptera(72, 3, core_factor=1.0 / 30.0, wake_too=False)
     res["ptera_72_bound_core_over_30"] = per_wingbeat(bound_small["force_wing"], bound_small["rot"], 72)
     # dt study of the force formulas on our solution, wingbeat 2 (a 2-wingbeat run's second is the 3-wingbeat run's)
-    study = {72: base} | {s: run_ours(uvlm3d, s, 2) for s in ((144,) if quick else (144, 288))}
+    study = {72: base} | {s: run_ours(s, 2) for s in ((144,) if quick else (144, 288))}
     res["dt_study"] = {}
     for s, run in study.items():
         ff = force_formulas(run)
