@@ -1,4 +1,4 @@
-"""3D ring-vortex UVLM (rom/uvlm3d.py): against independent solutions, Kelvin, added mass, bad input."""
+"""3D ring-vortex UVLM (rom/uvlm3d/): against independent solutions, Kelvin, added mass, bad input."""
 
 import numpy as np
 import pytest
@@ -338,7 +338,7 @@ def test_added_mass_is_the_linearised_lattice_step(flexible):
     setup = flight_setup(flexible, PAPER, 2, 0.05, FlightSettings(wingbeats=1), 72)
     prep = uvlm3d.prepare(flexible, params, setup)
     lat = uvlm3d.wing_lattice(flexible, params, 2)
-    ma = uvlm3d.added_mass(lat.corners, lat.load_phi, float(params.air_density), uvlm3d.BOUND_CORE * lat.mean_chord,
+    ma = uvlm3d.added_mass(lat.corners, lat.load_phi, float(params.air_density), params.bound_core * lat.mean_chord,
                            np.zeros((6, 3)))
     eps, fd = 1e-7, np.zeros((2, 2))
     for m in range(2):
@@ -392,7 +392,7 @@ def test_coupled_loads_replay_and_balance_energy(flexible):
         assert moment == pytest.approx(r.moment_aero[k], rel=1e-9, abs=1e-12)
     ma = r.info["added_mass_diagonal"]
     assert len(ma) == 2
-    m_a = uvlm3d.added_mass(lat.corners, lat.load_phi, float(params.air_density), uvlm3d.BOUND_CORE * lat.mean_chord,
+    m_a = uvlm3d.added_mass(lat.corners, lat.load_phi, float(params.air_density), params.bound_core * lat.mean_chord,
                             uvlm3d.mean_trailing_edge_offset(lat, PAPER, params, dt))
     assert np.diag(m_a) == pytest.approx(ma)
     lag = np.array([[backward_difference(r.dq[k, m], r.dq[k - 1, m] if k > 0 else 0.0,
@@ -520,7 +520,7 @@ def test_hover_force_of_the_rigid_paper_wing_is_smooth_and_near_the_published_pe
     wingbeats from rest, the third recorded): no step-to-step alternation of F_z (its second
     difference below 5 % of the peak: measured 2.4 %; 23 % before the wake's convection velocities
     took the wake's core for the bound segments too), and the peak normal force within 25 % of 4 mN
-    (the paper's CFD about 4 mN; PteraSoftware 5.1 on the same wing 4.0 mN, issue 9; measured 4.5).
+    (the paper's CFD about 4 mN; PteraSoftware 5.1 on the same wing 4.0 mN; measured 4.5).
     The regression pin is the second wingbeat's mean lift: the third's is the chaotic wake's (the
     wing meets its earlier wake), and rounding alone moves it by several per cent (1.971 mN on an
     Intel Xeon, 1.987 on an AMD EPYC with the same code; 2.038 with the wake's velocities on the wing
