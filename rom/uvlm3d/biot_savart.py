@@ -161,22 +161,22 @@ normal_influence = njit(cache=True, fastmath=True, parallel=True)(_make_normal_i
 normal_influence_algebraic = njit(cache=True, fastmath=True, parallel=True)(_make_normal_influence("algebraic"))
 
 
-@njit(cache=True)
-def velocities(law, targets, seg, n_seg, out):
-    """induced_velocity with the core law of index ``law`` (:data:`.parameters.CORE_LAWS`)."""
-    if law == VATISTAS:
-        induced_velocity(targets, seg, n_seg, out)
-    else:
-        induced_velocity_algebraic(targets, seg, n_seg, out)
+def _make_by_law(vatistas, algebraic):
+    """by_law(law, targets, seg, n_seg, out): the induced-velocity kernel ``vatistas`` or
+    ``algebraic`` (one precision) by the core law's index ``law`` (:data:`.parameters.CORE_LAWS`)."""
+
+    def by_law(law, targets, seg, n_seg, out):
+        if law == VATISTAS:
+            vatistas(targets, seg, n_seg, out)
+        else:
+            algebraic(targets, seg, n_seg, out)
+    return by_law
 
 
-@njit(cache=True)
-def velocities32(law, targets, seg, n_seg, out):
-    """induced_velocity32 with the core law of index ``law``."""
-    if law == VATISTAS:
-        induced_velocity32(targets, seg, n_seg, out)
-    else:
-        induced_velocity32_algebraic(targets, seg, n_seg, out)
+#: velocities(law, targets, seg, n_seg, out): the double-precision kernel of the core law of index
+#: ``law``; velocities32: the single-precision one
+velocities = njit(cache=True)(_make_by_law(induced_velocity, induced_velocity_algebraic))
+velocities32 = njit(cache=True)(_make_by_law(induced_velocity32, induced_velocity32_algebraic))
 
 
 @njit(cache=True)
