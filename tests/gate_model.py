@@ -61,6 +61,15 @@ def wait_for(condition, timeout: float, what: str, period: float = 0.01):
     return value
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` of a subprocess that a test interrupts: SIGINT at its default action in the child,
+    whatever this process inherited (a test run started as a background job of a non-interactive
+    shell inherits SIGINT ignored, and a child that ignores it, by design, cannot be interrupted)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 class GateControl:
     """The test's side of the gate folder."""
 

@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 from numba import njit
 
+from gate_model import default_sigint
+
 from flapwing.rom.interrupts import Terminated, call_stoppable, exit_status, stop_on_signals
 
 POSIX = os.name == "posix"
@@ -50,19 +52,24 @@ def _signal_when_running(progress, sig):
 def test_a_compiled_loop_stops_at_the_next_step(sig, exc):
     """The signal arrives while the compiled loop runs (without the GIL): its watcher sets ``abort``,
     the loop returns long before its end and the handler raises; the handlers are restored after."""
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)  # Python's, even if this run's is ignored
     before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
     abort, progress = np.zeros(1, np.int64), np.zeros(1, np.int64)
     limit = 2**36  # a minute or more of counting: a loop that missed the signal ends with progress == limit
     _spin(np.ones(1, np.int64), progress, 1)  # compiled before the signal thread starts
     progress[0] = 0
-    with stop_on_signals():
-        sender = _signal_when_running(progress, sig)
-        with pytest.raises(exc) as info:
-            call_stoppable(_spin, (abort, progress, limit), abort)
-    sender.join()
+    try:
+        with stop_on_signals():
+            sender = _signal_when_running(progress, sig)
+            with pytest.raises(exc) as info:
+                call_stoppable(_spin, (abort, progress, limit), abort)
+        sender.join()
+        after = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     assert abort[0] == 1 and 0 < progress[0] < limit
     assert exit_status(info.value) == 128 + sig
-    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+    assert after == before
 
 
 def test_a_compiled_loop_result_and_errors_come_back():
@@ -100,7 +107,8 @@ def modes_file(tmp_path_factory):
 
 def _cli(args: list[str], cwd: Path, new_session: bool) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "flapwing.rom.cli", "-v", *args], cwd=cwd, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=new_session)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=new_session,
+                            preexec_fn=default_sigint)
 
 
 def _interrupt_on(proc: subprocess.Popen, marker: str, sig: int, group: bool) -> tuple[str, str]:

@@ -19,7 +19,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
-from gate_model import wait_for
+from gate_model import default_sigint, wait_for
 
 from flapwing import modal
 from flapwing.rom.cli import main
@@ -111,7 +111,8 @@ class Sweep:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "flapwing.rom.cli", "sweep", str(spec_file), "-o", str(folder),
              "--workers", str(workers), "--json"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session, env=env)
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=new_session, env=env,
+            preexec_fn=default_sigint)
         self.tracked: dict[int, str] = {}
 
     def track(self) -> int:

@@ -164,7 +164,7 @@ def record_problem(record, expected_id: str, case: dict | None = None) -> str | 
     if record.get("status") not in STATUSES:
         return f"unknown status {record.get('status')!r}"
     if record["status"] == "ok":
-        bad = [k for k in REQUIRED_OUTPUTS if not is_number(record.get(k))]
+        bad = [k for k in REQUIRED_OUTPUTS if not (is_number(record.get(k)) or isinstance(record.get(k), bool))]
         if bad:
             return f"outputs missing or not finite: {', '.join(bad)}"
     elif not isinstance(record.get("error"), str):
