@@ -43,7 +43,8 @@ class unique to the model), so the integrator is compiled once per model, and ca
 the models of this package (:attr:`AeroModel.cacheable`).
 
 numba's cache checks only the source file of the cached function: after editing a model's hooks,
-delete ``rom/__pycache__/*.nbi`` and ``*.nbc`` (fresh installs are unaffected).
+delete ``rom/__pycache__/*.nbi`` and ``*.nbc`` (and ``rom/uvlm3d/__pycache__/``'s; fresh installs are
+unaffected).
 
 **Writing hooks that are fast.** Compiled code pays an atomic reference count for every array it
 takes out of a tuple (``kernel.x``, ``state.y``): take each field into a local once per call,

@@ -117,7 +117,9 @@ def test_a_huge_lattice_is_refused_from_its_sizes_without_allocating(wing, monke
     def no_lattice(*args):
         raise AssertionError("the lattice was built")
 
-    monkeypatch.setattr(uvlm3d, "wing_lattice", no_lattice)
+    from flapwing.rom.uvlm3d import model as uvlm3d_model
+
+    monkeypatch.setattr(uvlm3d_model, "wing_lattice", no_lattice)  # where prepare looks it up
     huge = UVLM3DParameters(chordwise_panels=10**6, spanwise_panels=10**6)
     tracemalloc.start()
     try:

@@ -1,4 +1,4 @@
-"""The 3D ring-vortex UVLM beside PteraSoftware 5.1 (scripts/peers/peer_pterasoftware.py, issue 9).
+"""The 3D ring-vortex UVLM beside PteraSoftware 5.1 (scripts/peers/peer_pterasoftware.py).
 
 Slow, and skipped without the optional extra (``pip install -e ".[peers]"``). The reduced case
 (10 chordwise x 5 spanwise panels, 72 steps per wingbeat, 2 wingbeats from rest, free stream 1 %

@@ -1,4 +1,4 @@
-"""Speed of the 3D ring-vortex UVLM (rom/uvlm3d.py): the rigid paper wing, free wake, 72 steps per
+"""Speed of the 3D ring-vortex UVLM (rom/uvlm3d/): the rigid paper wing, free wake, 72 steps per
 wingbeat, 3 wingbeats from rest (PteraSoftware's resolution), by wake length and panel count.
 
     python scripts/benchmarks/bench_uvlm3d.py [--wake-lengths 36,72,144,none] [--panels 20x10,10x5,30x15]

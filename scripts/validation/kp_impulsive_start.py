@@ -1,4 +1,4 @@
-"""Katz & Plotkin's own 3D example against rom/uvlm3d.py: the impulsively started rectangular wing of
+"""Katz & Plotkin's own 3D example against rom/uvlm3d/: the impulsively started rectangular wing of
 their Program 16.
 
     python scripts/validation/kp_impulsive_start.py OUT_DIR [--free-wake]
