@@ -215,6 +215,22 @@ def ours_hover(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_
             "corners": corners, "run_s": run_s}
 
 
+
+def trailing_edge_recorder(n: int, nc: int, ns: int, params):
+    """(callback, (mid, vec, induced)) for :func:`simulate_wing`: the trailing-edge ring line of each step
+    (it moves with the step's travel), its segment midpoints and +y vectors (n, ns, 3) [m] from the
+    bound segments of the step's solve, and the induced velocity there (n, ns, 3) [m/s]."""
+    mid, vec, induced = (np.zeros((n, ns, 3)) for _ in range(3))
+
+    def record(k, state):
+        n_wseg = int(state.count[2]) - segment_count(nc, ns)  # the wake's segments at this step's solve
+        first = spanwise_segment(n_wseg, ns, nc, 0)  # the bound trailing-edge line's segments
+        a, b = state.seg[:3, first:first + ns].T, state.seg[3:6, first:first + ns].T
+        mid[k], vec[k] = 0.5 * (a + b), b - a
+        induced[k] = velocity_field(state, mid[k], params)
+
+    return record, (mid, vec, induced)
+
 def ptera_force_method(nc: int, ns: int, steps: int, wingbeats: int, speed: float, core_radius: float = 0.2) -> dict:
     """Our lattice's solution with PteraSoftware's load formula, post hoc (a rigid wing's loads do not
     feed back into its circulation, so this is exact for our Γ history): (1) the unsteady term
@@ -228,17 +244,7 @@ def ptera_force_method(nc: int, ns: int, steps: int, wingbeats: int, speed: floa
     force_inertial, force_wing (n, 3) [N], and the two corrections apart: unsteady_wing, te_wing (n, 3)
     (the flat rigid panels' normal is the wing's z, so the unsteady correction is along z only)."""
     n, dt, t, rot, omega, lattice, params = our_case(nc, ns, steps, wingbeats, speed, core_radius)
-    # the trailing-edge ring line of each step (it moves with the step's travel): segment midpoints and
-    # +y vectors (n, ns, 3) [m] from the bound segments of the step's solve, and the induced velocity there
-    mid, seg, induced = (np.zeros((n, ns, 3)) for _ in range(3))
-
-    def record(k, state):
-        n_wseg = int(state.count[2]) - segment_count(nc, ns)  # the wake's segments at this step's solve
-        first = spanwise_segment(n_wseg, ns, nc, 0)  # the bound trailing-edge line's segments
-        a, b = state.seg[:3, first:first + ns].T, state.seg[3:6, first:first + ns].T
-        mid[k], seg[k] = 0.5 * (a + b), b - a
-        induced[k] = velocity_field(state, mid[k], params)
-
+    record, (mid, seg, induced) = trailing_edge_recorder(n, nc, ns, params)
     h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
     rho = params.air_density
     area = (CHORD / nc) * (SPAN / ns)

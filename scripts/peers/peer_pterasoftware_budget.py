@@ -57,8 +57,7 @@ _spec = importlib.util.spec_from_file_location("peer_pterasoftware", HERE / "pee
 peer = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(peer)
 
-from flapwing.rom.uvlm3d.segments import segment_count, spanwise_segment
-from flapwing.rom.uvlm3d.standalone import simulate_wing, velocity_field
+from flapwing.rom.uvlm3d.standalone import simulate_wing
 
 NC, NS, FRACTION = 20, 10, 1e-4
 PTERA_CORE, PTERA_SQUIRE, PTERA_NU = peer.PTERA_BOUND_CORE, 1.0e-4, 1.506e-5  #: PteraSoftware 5.1's initial core [c̄], core growth constant a, its default ν [m²/s]
@@ -81,15 +80,7 @@ def run_ours(steps: int, wingbeats: int, options: dict | None = None, nc: int = 
     velocity there (n, ns, 3) [m/s], R, Ω, R^T V_∞, the parameters flown."""
     n, dt, _t, rot, omega, lattice, params = peer.our_case(nc, ns, steps, wingbeats, FRACTION * peer.TIP_SPEED)
     params = replace(params, **(options or {}))
-    te_mid, te_vec, te_vel = (np.zeros((n, ns, 3)) for _ in range(3))
-
-    def record(k, st):
-        n_wseg = int(st.count[2]) - segment_count(nc, ns)  # the wake's segments at this step's solve
-        first = spanwise_segment(n_wseg, ns, nc, 0)  # the bound trailing-edge line's segments
-        a, b = st.seg[:3, first:first + ns].T, st.seg[3:6, first:first + ns].T
-        te_mid[k], te_vec[k] = 0.5 * (a + b), b - a
-        te_vel[k] = velocity_field(st, te_mid[k], params)
-
+    record, (te_mid, te_vec, te_vel) = peer.trailing_edge_recorder(n, nc, ns, params)
     h = simulate_wing(lattice, dt, n, rot, omega=omega, params=params, callback=record)
     return {"dt": dt, "rot": rot, "omega": omega, "force": h.force, "gamma": h.gamma, "te_mid": te_mid,
             "te_vec": te_vec, "te_vel": te_vel, "vinf": np.einsum("tji,j->ti", rot, params.freestream),
