@@ -268,8 +268,6 @@ def _run(parser, args) -> int:
         check_material_arguments(parser, args)
     try:
         result = args.func(args)
-    except KeyboardInterrupt:
-        raise
     except BrokenPipeError:
         return _reader_left()
     except DivergenceError as exc:
